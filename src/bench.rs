@@ -1,0 +1,1 @@
+//! Benchmarks (see `dembreak bench`): fixed scenes timed over fixed numbers of steps.

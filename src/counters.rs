@@ -1,0 +1,70 @@
+//! Wall-clock timing of each pipeline stage, in the manner of a physics engine's
+//! performance counters. Counting is cheap (two `Instant::now()` per stage per step)
+//! and can be switched off entirely.
+
+use std::time::{Duration, Instant};
+
+/// Accumulated time of one pipeline stage.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Timer {
+    /// Total time spent in the stage.
+    pub total: Duration,
+    /// Number of times the stage ran.
+    pub calls: u64,
+}
+
+impl Timer {
+    /// Seconds spent in the stage.
+    pub fn seconds(&self) -> f64 {
+        self.total.as_secs_f64()
+    }
+}
+
+/// Timers of the stages of [`crate::pipeline::World::step`].
+#[derive(Clone, Debug, Default)]
+pub struct Counters {
+    /// When false, no timing is done (the `Instant::now()` calls are skipped).
+    pub enabled: bool,
+    /// First half kick and drift of the velocity-Verlet integrator.
+    pub integrate: Timer,
+    /// Neighbour-list rebuilds (hierarchical grid search and contact-history transfer).
+    pub neighbour_rebuild: Timer,
+    /// Pair (sphere–sphere) Hertz–Mindlin forces.
+    pub pair_forces: Timer,
+    /// Per-particle gather of pair forces, wall contacts, body forces, damping and second half kick.
+    pub gather: Timer,
+    /// Number of neighbour-list rebuilds.
+    pub rebuilds: u64,
+    /// Number of steps.
+    pub steps: u64,
+}
+
+impl Counters {
+    /// Runs `f`, adding its duration to the timer chosen by `pick` when enabled.
+    #[inline]
+    pub fn time<R>(&mut self, pick: fn(&mut Counters) -> &mut Timer, f: impl FnOnce() -> R) -> R {
+        if self.enabled {
+            let t0 = Instant::now();
+            let r = f();
+            let t = pick(self);
+            t.total += t0.elapsed();
+            t.calls += 1;
+            r
+        } else {
+            f()
+        }
+    }
+
+    /// A one-line human summary of the stage times.
+    pub fn summary(&self) -> String {
+        format!(
+            "steps {} rebuilds {} | integrate {:.3}s neighbours {:.3}s pairs {:.3}s gather {:.3}s",
+            self.steps,
+            self.rebuilds,
+            self.integrate.seconds(),
+            self.neighbour_rebuild.seconds(),
+            self.pair_forces.seconds(),
+            self.gather.seconds()
+        )
+    }
+}

@@ -1,0 +1,90 @@
+//! Integration parameters: time step, damping, body forces, neighbour skin.
+
+use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// How the engine advances in time. Every field states its unit and default.
+///
+/// The integrator is velocity Verlet (kick–drift–force–kick), second order and symplectic:
+/// with damping off and a fixed time step the total energy is conserved to O(dt^2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegrationParameters {
+    /// Safety factor on the Rayleigh time step of the smallest particle present:
+    /// dt = dt_safety × pi r_min sqrt(rho_s / G) / (0.1631 nu + 0.8766), where rho_s is the
+    /// (possibly scaled) density. Dimensionless, in (0, 1]. Default 0.2.
+    pub dt_safety: f64,
+    /// A fixed time step, s, that overrides the automatic choice. Default `None` (automatic,
+    /// recomputed whenever the particle set changes).
+    pub dt_fixed: Option<f64>,
+    /// Density (mass) scaling factor: translational and rotational inertia are multiplied by
+    /// it, so the stable time step grows by its square root. Body forces (gravity) keep the
+    /// true mass. For quasi-static loading only; 1 means off. Dimensionless, >= 1. Default 1.
+    pub density_scale: f64,
+    /// Cundall's local non-viscous damping coefficient alpha: each component of the resultant
+    /// force and torque on a grain is reduced by alpha |F_i| sign(v_i). 0 turns it off.
+    /// Dimensionless, in [0, 1). Default 0.
+    pub local_damping: f64,
+    /// Gravitational acceleration, m/s2. `None` turns gravity off. Default `None`.
+    pub gravity: Option<Vec3>,
+    /// Verlet-list skin as a fraction of the smallest diameter present: pairs closer than
+    /// r_i + r_j + skin are listed, and the list is rebuilt when any particle has moved more
+    /// than skin / 2 since the last build. Dimensionless, > 0. Default 0.1.
+    pub skin_factor: f64,
+}
+
+impl Default for IntegrationParameters {
+    fn default() -> Self {
+        Self {
+            dt_safety: 0.2,
+            dt_fixed: None,
+            density_scale: 1.0,
+            local_damping: 0.0,
+            gravity: None,
+            skin_factor: 0.1,
+        }
+    }
+}
+
+impl IntegrationParameters {
+    /// Checks the ranges of every field; the error names the field, its value and what is allowed.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.dt_safety > 0.0 && self.dt_safety <= 1.0) {
+            return Err(format!(
+                "numerics.dt_safety = {}: must lie in (0, 1]",
+                self.dt_safety
+            ));
+        }
+        if let Some(dt) = self.dt_fixed {
+            if !(dt > 0.0 && dt.is_finite()) {
+                return Err(format!(
+                    "numerics.dt_fixed = {dt}: must be a finite positive time step (s)"
+                ));
+            }
+        }
+        if !(self.density_scale >= 1.0 && self.density_scale.is_finite()) {
+            return Err(format!(
+                "numerics.density_scale = {}: must be a finite number >= 1",
+                self.density_scale
+            ));
+        }
+        if !(self.local_damping >= 0.0 && self.local_damping < 1.0) {
+            return Err(format!(
+                "numerics.local_damping = {}: must lie in [0, 1)",
+                self.local_damping
+            ));
+        }
+        if let Some(g) = self.gravity {
+            if !crate::math::is_finite(g) {
+                return Err(format!("numerics.gravity = {g:?}: must be finite (m/s2)"));
+            }
+        }
+        if !(self.skin_factor > 0.0 && self.skin_factor.is_finite()) {
+            return Err(format!(
+                "numerics.skin_factor = {}: must be a finite positive number",
+                self.skin_factor
+            ));
+        }
+        Ok(())
+    }
+}

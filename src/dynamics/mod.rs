@@ -1,0 +1,18 @@
+//! Dynamics: what particles are made of, how they touch, and how they move.
+//!
+//! - [`material`]: elastic constants, density, friction and restitution, with the derived
+//!   Hertz–Mindlin effective moduli.
+//! - [`particles`]: the structure-of-arrays particle store.
+//! - [`contact_law`]: the Hertz–Mindlin contact force with Coulomb sliding and optional
+//!   viscous damping, for sphere–sphere and sphere–wall contacts.
+//! - [`integration`]: [`IntegrationParameters`] (time step, damping, gravity, mass scaling).
+
+pub mod contact_law;
+pub mod integration;
+pub mod material;
+pub mod particles;
+
+pub use contact_law::ContactLaw;
+pub use integration::IntegrationParameters;
+pub use material::Material;
+pub use particles::ParticleSet;

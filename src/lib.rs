@@ -1,0 +1,24 @@
+//! # dembreak
+//!
+//! A discrete-element engine for crushable granular materials: Hertz–Mindlin spheres between
+//! rigid walls, with particle breakage by replacement, built to run criterion studies of
+//! one-dimensional (oedometric) compression.
+//!
+//! The library is organised by pipeline stage:
+//! - [`geometry`]: walls, the broad phase (hierarchical grid + Verlet list), contact pairs;
+//! - [`dynamics`]: particles (structure of arrays), material, contact law, integration;
+//! - [`pipeline`]: the [`pipeline::World`] that steps a scene, and per-particle loads;
+//! - [`counters`]: timing of each stage.
+//!
+//! Units are SI throughout (m, kg, s, N, Pa).
+
+pub mod bench;
+pub mod counters;
+pub mod dynamics;
+pub mod geometry;
+pub mod math;
+pub mod pipeline;
+pub mod scenes;
+
+pub use dynamics::{IntegrationParameters, Material, ParticleSet};
+pub use pipeline::{StepError, World};

@@ -1,0 +1,45 @@
+//! Failures detected while stepping: they stop a simulation cleanly with the particle, the
+//! step and the cause.
+
+use std::fmt;
+
+/// Why a step could not be completed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepError {
+    /// A force, torque, position or velocity became NaN or infinite.
+    NonFinite {
+        /// Stable id of the first (lowest-slot) particle affected.
+        id: u64,
+        /// Step number at which it was found.
+        step: u64,
+        /// Which quantity.
+        what: &'static str,
+    },
+    /// A particle centre crossed a wall (overlap larger than its radius): it left the domain.
+    Escaped {
+        /// Stable id of the first (lowest-slot) particle affected.
+        id: u64,
+        /// Step number at which it was found.
+        step: u64,
+        /// Index of the wall it crossed.
+        wall: usize,
+    },
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepError::NonFinite { id, step, what } => {
+                write!(f, "particle {id}: non-finite {what} at step {step}")
+            }
+            StepError::Escaped { id, step, wall } => {
+                write!(
+                    f,
+                    "particle {id}: escaped through wall {wall} at step {step}"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for StepError {}

@@ -1,0 +1,98 @@
+//! Per-particle loads from the last force evaluation: the average stress tensor, the largest
+//! normal contact force and the number of contacts.
+
+use super::world::World;
+use crate::math::*;
+use rayon::prelude::*;
+
+/// Loads of every particle, in slot order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ParticleLoads {
+    /// Average stress tensor of each particle, Pa, compression positive, symmetrised, as the
+    /// upper triangle `[xx, xy, xz, yy, yz, zz]`:
+    /// sigma_ab = -(1/V) sum_c (x_c - x_p)_a F_b^c, V = (4/3) pi r^3, over every contact c
+    /// (walls included), x_c the contact point and F^c the force on the particle.
+    pub stress: Vec<[f64; 6]>,
+    /// Largest normal contact force on each particle, N.
+    pub fmax: Vec<f64>,
+    /// Number of contacts (other particles and walls).
+    pub coordination: Vec<u32>,
+}
+
+impl World {
+    /// Computes [`ParticleLoads`] from the contact forces of the last step (in parallel,
+    /// deterministic: each particle sums its own contacts in a fixed order).
+    pub fn particle_loads(&self) -> ParticleLoads {
+        let p = &self.particles;
+        let pairs = &self.pairs;
+        let walls = &self.walls;
+        let law = self.law;
+        let n = p.len();
+        let valid = pairs.incidence_start.len() == n + 1;
+        let per: Vec<([f64; 6], f64, u32)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut s = [[0.0f64; 3]; 3];
+                let mut fmax = 0.0f64;
+                let mut nc = 0u32;
+                let mut add_contact = |b: Vec3, f: Vec3, fnorm: f64| {
+                    for a in 0..3 {
+                        for c in 0..3 {
+                            s[a][c] += b[a] * f[c];
+                        }
+                    }
+                    fmax = fmax.max(fnorm);
+                    nc += 1;
+                };
+                if valid {
+                    let a = pairs.incidence_start[i] as usize;
+                    let b = pairs.incidence_start[i + 1] as usize;
+                    for &e in &pairs.incidence[a..b] {
+                        let k = (e >> 1) as usize;
+                        let o = &pairs.out[k];
+                        if o.overlap <= 0.0 {
+                            continue;
+                        }
+                        let (pi, pj) = (pairs.i(k), pairs.j(k));
+                        let d = sub(p.position[pj], p.position[pi]);
+                        let nrm = scale(d, 1.0 / norm(d));
+                        if e & 1 == 0 {
+                            add_contact(scale(nrm, o.arm_i), o.force, o.normal_force);
+                        } else {
+                            add_contact(scale(nrm, -o.arm_j), scale(o.force, -1.0), o.normal_force);
+                        }
+                    }
+                }
+                let x = p.position[i];
+                let r = p.radius[i];
+                for w in walls {
+                    if let Some(c) = w.contact(x, r) {
+                        let fel = law.hertz_force(r, c.overlap);
+                        let arm = r - 0.5 * c.overlap;
+                        add_contact(scale(c.normal, -arm), scale(c.normal, fel), fel);
+                    }
+                }
+                let v = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+                let q = -1.0 / v;
+                let sym = |a: usize, b: usize| 0.5 * q * (s[a][b] + s[b][a]);
+                (
+                    [
+                        sym(0, 0),
+                        sym(0, 1),
+                        sym(0, 2),
+                        sym(1, 1),
+                        sym(1, 2),
+                        sym(2, 2),
+                    ],
+                    fmax,
+                    nc,
+                )
+            })
+            .collect();
+        ParticleLoads {
+            stress: per.iter().map(|e| e.0).collect(),
+            fmax: per.iter().map(|e| e.1).collect(),
+            coordination: per.iter().map(|e| e.2).collect(),
+        }
+    }
+}

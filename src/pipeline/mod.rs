@@ -1,0 +1,10 @@
+//! Pipeline: the [`World`] that owns a scene and advances it one time step at a time, and
+//! the per-particle loads (stress tensors, contact counts) the breakage model reads.
+
+pub mod error;
+pub mod loads;
+pub mod world;
+
+pub use error::StepError;
+pub use loads::ParticleLoads;
+pub use world::World;
