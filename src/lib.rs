@@ -13,10 +13,13 @@
 //! Units are SI throughout (m, kg, s, N, Pa).
 
 pub mod bench;
+pub mod breakage;
 pub mod counters;
 pub mod dynamics;
 pub mod geometry;
+pub mod io_util;
 pub mod math;
+pub mod oedometer;
 pub mod pipeline;
 pub mod scenes;
 

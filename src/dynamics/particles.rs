@@ -49,7 +49,7 @@ impl NewParticle {
 /// Masses are true masses (rho V); `inv_mass` and `inv_inertia` are the inverses used by the
 /// integrator and include the density-scaling factor of
 /// [`crate::dynamics::IntegrationParameters::density_scale`].
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ParticleSet {
     /// Centre positions, m.
     pub position: Vec<Vec3>,

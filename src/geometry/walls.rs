@@ -46,6 +46,9 @@ pub struct Wall {
     pub moment: Vec3,
     /// Number of particles touching the wall in the last step.
     pub n_contacts: usize,
+    /// Sum over its contacts of the normal contact stiffness dFn/ddelta = 2 E* sqrt(R delta)
+    /// in the last step, N/m (read by servo controllers).
+    pub stiffness: f64,
 }
 
 /// One sphere–wall contact, as computed by [`Wall::contact`].
@@ -69,6 +72,7 @@ impl Wall {
             force: [0.0; 3],
             moment: [0.0; 3],
             n_contacts: 0,
+            stiffness: 0.0,
         }
     }
 

@@ -3,8 +3,10 @@
 
 pub mod error;
 pub mod loads;
+pub mod state;
 pub mod world;
 
 pub use error::StepError;
 pub use loads::ParticleLoads;
+pub use state::WorldState;
 pub use world::World;

@@ -25,6 +25,7 @@ use crate::geometry::pairs::PairForce;
 use crate::geometry::{HierarchicalGrid, PairList, Wall};
 use crate::math::*;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Particles per parallel task in the integration and gather passes.
 pub(crate) const PARTICLE_CHUNK: usize = 256;
@@ -40,6 +41,7 @@ struct WallAcc {
     force: Vec3,
     moment: Vec3,
     contacts: usize,
+    stiffness: f64,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -48,6 +50,52 @@ struct ChunkFlag {
     slot: usize,
     kind: u8,
     wall: usize,
+}
+
+/// A pair of sibling fragments whose artificial initial overlap is being released.
+///
+/// While it is active the siblings' contact acts on the overlap minus `allowance`, with
+/// allowance = max(ramp, delta - delta_cap, 0): `ramp` starts at the initial overlap and
+/// falls by `rate` every step, and delta_cap is the overlap at which the Hertz force equals
+/// `force_cap`. So the siblings push each other apart no faster than the ramp allows and never
+/// with more than `force_cap`; the sibling contact is frictionless meanwhile. The entry ends
+/// when both the ramp and the allowance reach zero (or the siblings leave the neighbour list).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SiblingRelease {
+    /// Stable id of the first sibling.
+    pub id_a: u64,
+    /// Stable id of the second sibling.
+    pub id_b: u64,
+    /// Remaining ramp, m.
+    pub ramp: f64,
+    /// Ramp decrement per step, m.
+    pub rate: f64,
+    /// Largest force the released contact may carry, N.
+    pub force_cap: f64,
+    /// Current allowance, m.
+    pub allowance: f64,
+    #[serde(skip, default = "unresolved")]
+    pair: usize,
+}
+
+fn unresolved() -> usize {
+    usize::MAX
+}
+
+impl SiblingRelease {
+    /// A release of two siblings overlapping by `overlap` (m) over `steps` steps, with the
+    /// sibling force capped at `force_cap` (N).
+    pub fn new(id_a: u64, id_b: u64, overlap: f64, steps: u64, force_cap: f64) -> Self {
+        Self {
+            id_a,
+            id_b,
+            ramp: overlap,
+            rate: overlap / steps.max(1) as f64,
+            force_cap,
+            allowance: overlap,
+            pair: usize::MAX,
+        }
+    }
 }
 
 /// A scene and its state.
@@ -76,6 +124,9 @@ pub struct World {
     pub steps: u64,
     /// Stage timers.
     pub counters: Counters,
+    /// Sibling pairs whose initial overlap is being released.
+    pub release: Vec<SiblingRelease>,
+    release_dirty: bool,
     grid: HierarchicalGrid,
     skin: f64,
     ref_pos: Vec<Vec3>,
@@ -119,6 +170,8 @@ impl World {
             time: 0.0,
             steps: 0,
             counters: Counters::default(),
+            release: Vec::new(),
+            release_dirty: true,
             grid: HierarchicalGrid::default(),
             skin: 0.0,
             ref_pos: Vec::new(),
@@ -201,6 +254,7 @@ impl World {
         self.wall_shear
             .resize(self.particles.len() * stride, [0.0; 3]);
         self.needs_rebuild = true;
+        self.release_dirty = true;
         self.update_time_step();
     }
 
@@ -262,6 +316,7 @@ impl World {
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(&self.particles.position);
         self.needs_rebuild = false;
+        self.release_dirty = true;
         self.max_disp2 = 0.0;
         self.counters.rebuilds += 1;
         if let Some(t0) = t0 {
@@ -317,6 +372,45 @@ impl World {
         r
     }
 
+    /// Replaces the grain material (e.g. friction restored after sample preparation).
+    pub fn set_material(&mut self, material: Material) -> Result<(), String> {
+        material.validate()?;
+        self.particles.density = material.density;
+        self.law = ContactLaw::new(&material);
+        self.material = material;
+        self.needs_rebuild = true;
+        self.update_time_step();
+        Ok(())
+    }
+
+    /// Replaces the integration parameters (density scale and time step are re-derived).
+    pub fn set_params(&mut self, params: IntegrationParameters) -> Result<(), String> {
+        params.validate()?;
+        if params.density_scale != self.particles.density_scale {
+            self.particles.set_density_scale(params.density_scale);
+        }
+        self.params = params;
+        self.needs_rebuild = true;
+        self.update_time_step();
+        Ok(())
+    }
+
+    /// Runs `n` steps calling `hook` before each (e.g. a servo setting a wall velocity),
+    /// stopping at the first error. Runs on a rayon worker thread, like [`World::run`].
+    pub fn run_with(
+        &mut self,
+        n: u64,
+        mut hook: impl FnMut(&mut World) + Send,
+    ) -> Result<(), StepError> {
+        rayon::scope(|_| {
+            for _ in 0..n {
+                hook(self);
+                self.step()?;
+            }
+            Ok(())
+        })
+    }
+
     /// Runs `n` steps, stopping at the first error.
     ///
     /// The loop runs on a worker thread of the current rayon pool, so the parallel passes of
@@ -370,7 +464,7 @@ impl World {
     }
 
     fn pair_pass(&mut self) {
-        let fr = self.law.friction > 0.0 || self.walls.iter().any(|w| w.friction > 0.0);
+        let fr = self.has_friction();
         let visc = self.law.damping_c > 0.0;
         match (fr, visc) {
             (false, false) => self.pair_pass_impl::<false, false>(),
@@ -378,6 +472,69 @@ impl World {
             (true, false) => self.pair_pass_impl::<true, false>(),
             (true, true) => self.pair_pass_impl::<true, true>(),
         }
+        if !self.release.is_empty() {
+            if visc {
+                self.apply_release::<true>();
+            } else {
+                self.apply_release::<false>();
+            }
+        }
+    }
+
+    /// Finds the pair index of every sibling release (after a neighbour-list rebuild).
+    fn resolve_release(&mut self) {
+        let p = &self.particles;
+        let mut slot_of = vec![u32::MAX; p.next_id as usize];
+        for (k, &id) in p.id.iter().enumerate() {
+            slot_of[id as usize] = k as u32;
+        }
+        for r in &mut self.release {
+            let a = slot_of.get(r.id_a as usize).copied().unwrap_or(u32::MAX);
+            let b = slot_of.get(r.id_b as usize).copied().unwrap_or(u32::MAX);
+            r.pair = usize::MAX;
+            if a != u32::MAX && b != u32::MAX {
+                let (i, j) = if a < b { (a, b) } else { (b, a) };
+                let key = ((i as u64) << 32) | j as u64;
+                if let Ok(k) = self.pairs.keys.binary_search(&key) {
+                    r.pair = k;
+                }
+            }
+        }
+        self.release_dirty = false;
+    }
+
+    /// Recomputes the contact of every released sibling pair with its allowance.
+    fn apply_release<const VISCOUS: bool>(&mut self) {
+        if self.release_dirty {
+            self.resolve_release();
+        }
+        let law = self.law;
+        let dt = self.dt;
+        let has_shear = !self.pairs.shear.is_empty();
+        let p = &self.particles;
+        for r in &mut self.release {
+            if r.pair == usize::MAX {
+                // Not listed any more: the siblings are farther apart than the skin.
+                r.ramp = 0.0;
+                r.allowance = 0.0;
+                continue;
+            }
+            let key = self.pairs.keys[r.pair];
+            let (i, j) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let delta = ri + rj - norm(sub(p.position[j], p.position[i]));
+            let r_eff = ri * rj / (ri + rj);
+            let delta_cap = (r.force_cap / (law.hertz_k * r_eff.sqrt())).powf(2.0 / 3.0);
+            r.ramp = (r.ramp - r.rate).max(0.0);
+            r.allowance = r.ramp.max(delta - delta_cap).max(0.0);
+            let mut dummy = [0.0; 3];
+            self.pairs.out[r.pair] =
+                pair_force::<false, VISCOUS>(p, &law, dt, key, &mut dummy, r.allowance);
+            if has_shear {
+                self.pairs.shear[r.pair] = [0.0; 3];
+            }
+        }
+        self.release.retain(|r| r.ramp > 0.0 || r.allowance > 0.0);
     }
 
     fn pair_pass_impl<const FRICTION: bool, const VISCOUS: bool>(&mut self) {
@@ -396,7 +553,7 @@ impl World {
                     let base = c * PAIR_CHUNK;
                     for k in 0..outs.len() {
                         let key = keys[base + k];
-                        outs[k] = pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut shears[k]);
+                        outs[k] = pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut shears[k], 0.0);
                     }
                 });
         } else {
@@ -410,7 +567,7 @@ impl World {
                     let mut dummy = [0.0; 3];
                     for k in 0..outs.len() {
                         let key = keys[base + k];
-                        outs[k] = pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut dummy);
+                        outs[k] = pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut dummy, 0.0);
                     }
                 });
         }
@@ -570,6 +727,7 @@ impl World {
                         aw.force = sub(aw.force, fw);
                         aw.moment = sub(aw.moment, cross(sub(cp, wall.reference_point()), fw));
                         aw.contacts += 1;
+                        aw.stiffness += 2.0 * law.e_star * sqrt_rd;
                     }
                     if GRAV {
                         f = axpy(f, mass[i], g);
@@ -601,12 +759,15 @@ impl World {
             let mut f = [0.0; 3];
             let mut m = [0.0; 3];
             let mut cnt = 0;
+            let mut k = 0.0;
             for c in 0..n_chunks {
                 let a = &self.wall_acc[c * n_walls + wi];
                 f = add(f, a.force);
                 m = add(m, a.moment);
                 cnt += a.contacts;
+                k += a.stiffness;
             }
+            wall.stiffness = k;
             wall.force = f;
             wall.moment = m;
             wall.n_contacts = cnt;
@@ -764,6 +925,7 @@ fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
     dt: f64,
     key: u64,
     shear: &mut Vec3,
+    allowance: f64,
 ) -> PairForce {
     let i = (key >> 32) as usize;
     let j = (key & 0xffff_ffff) as usize;
@@ -782,7 +944,13 @@ fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
     }
     let dist = dist2.sqrt();
     let nrm = scale(d, 1.0 / dist);
-    let delta = sum - dist;
+    let delta = sum - dist - allowance;
+    if delta <= 0.0 {
+        if FRICTION {
+            *shear = [0.0; 3];
+        }
+        return PairForce::default();
+    }
     let r_eff = ri * rj / sum;
     let sqrt_rd = (r_eff * delta).sqrt();
     let fel = law.hertz_k * sqrt_rd * delta;

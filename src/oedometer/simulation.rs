@@ -1,0 +1,478 @@
+//! The paper's loading procedure with breakage, as a resumable state machine.
+//!
+//! Stage k: the target vertical stress is raised by the increment; the servo runs to
+//! equilibrium; every particle whose characteristic stress is at or above its strength breaks
+//! (all together); after a breakage, `separation_steps` steps without breakage let the
+//! fragments move apart, the target is re-applied and the check repeated. When a check finds
+//! nothing, the stage is recorded. The run stops at the first stop condition met.
+
+use super::config::{ReleaseMode, SceneConfig};
+use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
+use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain};
+use crate::breakage::{principal_stresses, WeibullStrength};
+use crate::dynamics::particles::NewParticle;
+use crate::pipeline::world::SiblingRelease;
+use crate::pipeline::{StepError, World, WorldState};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Why a simulation ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The target stress reached `stop.max_stress`.
+    MaxStress,
+    /// The time step fell below `stop.min_time_step`.
+    MinTimeStep,
+    /// The particle count exceeded `stop.max_particles`.
+    MaxParticles,
+    /// The wall-clock budget `stop.wall_clock_s` was spent.
+    WallClock,
+    /// The simulation failed (NaN, escape, invalid state); the message says which particle,
+    /// step and cause.
+    Failed(String),
+}
+
+impl StopReason {
+    /// Short machine name: max_stress, min_time_step, max_particles, wall_clock, failed.
+    pub fn name(&self) -> &'static str {
+        match self {
+            StopReason::MaxStress => "max_stress",
+            StopReason::MinTimeStep => "min_time_step",
+            StopReason::MaxParticles => "max_particles",
+            StopReason::WallClock => "wall_clock",
+            StopReason::Failed(_) => "failed",
+        }
+    }
+}
+
+/// One recorded stage (equilibrium with no further breakage at a target stress).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StageRecord {
+    /// Target vertical stress, Pa.
+    pub target: f64,
+    /// Measured vertical stress on the top platen, Pa.
+    pub sigma_v: f64,
+    /// Void ratio.
+    pub void_ratio: f64,
+    /// Axial strain since the start of loading, (h0 - h) / h0.
+    pub axial_strain: f64,
+    /// Number of particles.
+    pub n_particles: u64,
+    /// Cumulative number of breakages.
+    pub n_broken: u64,
+    /// Breakages during this stage.
+    pub stage_broken: u64,
+    /// Mean contacts per particle (walls included).
+    pub mean_coordination: f64,
+    /// Plastic work per unit volume of solids, sum of sigma_mean |delta e| over stages, J/m3.
+    pub work_per_solid_volume: f64,
+    /// Total surface area of the particles, sum of pi d^2, m2.
+    pub surface_area: f64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Steps since the start of preparation.
+    pub steps: u64,
+    /// Wall-clock time since the start (preparation included), s.
+    pub wall_s: f64,
+    /// Time step at the end of the stage, s.
+    pub dt: f64,
+    /// Largest kinetic energy during the separation phases of this stage, J.
+    pub release_ke_peak: f64,
+    /// Kinetic energy just before the breakages of this stage, J (largest over its checks).
+    pub release_ke_before: f64,
+    /// Equilibrium searches of this stage that hit `loading.max_equilibrium_steps`.
+    pub equilibrium_timeouts: u64,
+}
+
+/// A running or finished oedometer simulation.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    /// The configuration it runs.
+    pub config: SceneConfig,
+    /// The DEM world.
+    pub world: World,
+    /// Strength distribution (None when breakage is off).
+    pub weibull: Option<WeibullStrength>,
+    /// Current target vertical stress, Pa.
+    pub target: f64,
+    /// Cumulative breakages.
+    pub n_broken: u64,
+    /// Accumulated plastic work per solid volume, J/m3.
+    pub work: f64,
+    /// Platen gap at the start of loading, m.
+    pub h0: f64,
+    /// Recorded stages.
+    pub series: Vec<StageRecord>,
+    /// Set when the run has ended.
+    pub stop: Option<StopReason>,
+    /// Wall-clock seconds spent so far (over all sessions).
+    pub wall_s: f64,
+    /// Preparation report.
+    pub prep: PrepReport,
+}
+
+/// Everything a simulation needs to continue exactly where it stopped.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// Configuration.
+    pub config: SceneConfig,
+    /// DEM state.
+    pub world: WorldState,
+    /// Target stress, Pa.
+    pub target: f64,
+    /// Cumulative breakages.
+    pub n_broken: u64,
+    /// Work per solid volume, J/m3.
+    pub work: f64,
+    /// Initial platen gap, m.
+    pub h0: f64,
+    /// Stages so far.
+    pub series: Vec<StageRecord>,
+    /// Stop reason if ended.
+    pub stop: Option<StopReason>,
+    /// Wall-clock seconds so far.
+    pub wall_s: f64,
+    /// Preparation report.
+    pub prep: PrepReport,
+}
+
+/// Cross-section of the cylinder, m2.
+fn area(cfg: &SceneConfig) -> f64 {
+    std::f64::consts::PI * 0.25 * cfg.sample.cylinder_diameter.powi(2)
+}
+
+impl Simulation {
+    /// Prepares the sample and assigns the strengths; loading starts at the first `run_stage`.
+    pub fn new(config: SceneConfig) -> Result<Self, String> {
+        let t0 = Instant::now();
+        let (mut world, prep) = sample::prepare(&config)?;
+        let b = &config.breakage;
+        let weibull = if b.enabled {
+            Some(WeibullStrength::for_criterion(
+                b.criterion,
+                b.fmax_strength,
+                b.reference_diameter,
+                b.weibull_modulus,
+                b.size_effect,
+            )?)
+        } else {
+            None
+        };
+        let seed = config.seed;
+        for k in 0..world.particles.len() {
+            let d = 2.0 * world.particles.radius[k];
+            let id = world.particles.id[k];
+            world.particles.strength[k] = match &weibull {
+                Some(w) => w.draw(d, seed, id),
+                None => f64::INFINITY,
+            };
+        }
+        let h0 = platen_gap(&world);
+        Ok(Self {
+            config,
+            world,
+            weibull,
+            target: 0.0,
+            n_broken: 0,
+            work: 0.0,
+            h0,
+            series: Vec::new(),
+            stop: None,
+            wall_s: t0.elapsed().as_secs_f64(),
+            prep,
+        })
+    }
+
+    /// The state to save (see [`Checkpoint`]).
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            config: self.config.clone(),
+            world: self.world.state(),
+            target: self.target,
+            n_broken: self.n_broken,
+            work: self.work,
+            h0: self.h0,
+            series: self.series.clone(),
+            stop: self.stop.clone(),
+            wall_s: self.wall_s,
+            prep: self.prep.clone(),
+        }
+    }
+
+    /// A simulation continuing from a checkpoint.
+    pub fn from_checkpoint(c: Checkpoint) -> Result<Self, String> {
+        let b = &c.config.breakage;
+        let weibull = if b.enabled {
+            Some(WeibullStrength::for_criterion(
+                b.criterion,
+                b.fmax_strength,
+                b.reference_diameter,
+                b.weibull_modulus,
+                b.size_effect,
+            )?)
+        } else {
+            None
+        };
+        Ok(Self {
+            world: World::from_state(c.world)?,
+            config: c.config,
+            weibull,
+            target: c.target,
+            n_broken: c.n_broken,
+            work: c.work,
+            h0: c.h0,
+            series: c.series,
+            stop: c.stop,
+            wall_s: c.wall_s,
+            prep: c.prep,
+        })
+    }
+
+    /// Writes the checkpoint to `path` atomically (temporary file, fsync, rename).
+    pub fn save_checkpoint(&self, path: &std::path::Path) -> Result<(), String> {
+        let bytes = bincode::serialize(&self.checkpoint()).map_err(|e| e.to_string())?;
+        crate::io_util::write_atomic(path, &bytes)
+    }
+
+    /// Reads a checkpoint written by [`Simulation::save_checkpoint`].
+    pub fn load_checkpoint(path: &std::path::Path) -> Result<Self, String> {
+        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let c: Checkpoint =
+            bincode::deserialize(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        Self::from_checkpoint(c)
+    }
+
+    /// Vertical stress on the top platen, Pa.
+    pub fn sigma_v(&self) -> f64 {
+        self.world.walls[WALL_TOP].force[2] / area(&self.config)
+    }
+
+    /// Current void ratio.
+    pub fn void_ratio(&self) -> f64 {
+        let vs = self.world.particles.solid_volume();
+        (area(&self.config) * platen_gap(&self.world) - vs) / vs
+    }
+
+    /// True once a stop condition was met.
+    pub fn is_done(&self) -> bool {
+        self.stop.is_some()
+    }
+
+    /// Runs `n` steps with the servo driving the top platen towards the target.
+    fn servo_steps(&mut self, n: u64) -> Result<(), StepError> {
+        let target = self.target;
+        let a = area(&self.config);
+        let gain = self.config.loading.servo_gain;
+        let vmax = self.config.loading.max_platen_speed;
+        self.world.run_with(n, move |w| {
+            let top = &w.walls[WALL_TOP];
+            let sigma = top.force[2] / a;
+            let err = target - sigma;
+            let v = if top.stiffness > 0.0 {
+                (gain * err * a / (top.stiffness * w.dt)).clamp(-vmax, vmax)
+            } else {
+                vmax
+            };
+            w.walls[WALL_TOP].velocity = [0.0, 0.0, -v];
+        })
+    }
+
+    /// Runs the servo until equilibrium (or the step limit); returns true on a timeout.
+    fn equilibrate(&mut self, deadline: Option<Instant>) -> Result<bool, StepError> {
+        let l = self.config.loading.clone();
+        let mut steps = 0u64;
+        loop {
+            self.servo_steps(l.check_interval)?;
+            steps += l.check_interval;
+            let sigma = self.sigma_v();
+            let ufr = self.world.unbalanced_force_ratio();
+            if (sigma - self.target).abs() <= l.stress_tolerance * self.target
+                && ufr <= l.unbalanced_force_tolerance
+            {
+                return Ok(false);
+            }
+            if steps >= l.max_equilibrium_steps {
+                return Ok(true);
+            }
+            if let Some(d) = deadline {
+                if Instant::now() > d {
+                    return Ok(false);
+                }
+            }
+        }
+    }
+
+    /// Slots of the particles at or above their strength, each with its minor principal
+    /// direction and largest contact force.
+    pub fn find_breaking(&self) -> Vec<(usize, [f64; 3], f64)> {
+        let Some(_) = &self.weibull else {
+            return Vec::new();
+        };
+        let b = &self.config.breakage;
+        let loads = self.world.particle_loads();
+        let p = &self.world.particles;
+        let crit = b.criterion;
+        (0..p.len())
+            .into_par_iter()
+            .filter_map(|i| {
+                if !p.strength[i].is_finite() {
+                    return None;
+                }
+                let d = 2.0 * p.radius[i];
+                let pr = principal_stresses(loads.stress[i]);
+                let cs = crit.characteristic_stress(&pr.values, loads.fmax[i], d);
+                (cs >= p.strength[i]).then_some((i, pr.directions[2], loads.fmax[i]))
+            })
+            .collect()
+    }
+
+    /// Replaces the given particles by their fragments.
+    fn break_particles(&mut self, broken: &[(usize, [f64; 3], f64)]) {
+        let b = self.config.breakage.clone();
+        let w = self.weibull.clone().expect("breakage on");
+        let seed = self.config.seed;
+        let p = &self.world.particles;
+        let mut keep = vec![true; p.len()];
+        let mut new: Vec<NewParticle> = Vec::with_capacity(2 * broken.len());
+        let mut releases = Vec::new();
+        let mut next_id = p.next_id;
+        for &(slot, axis, fmax) in broken {
+            keep[slot] = false;
+            let parent = ParentGrain::from_set(p, slot);
+            let d_f = 2.0 * crate::breakage::fragment::fragment_radius(parent.radius);
+            let breakable = b.min_diameter.is_none_or(|m| d_f >= m)
+                && b.max_generation.is_none_or(|g| parent.generation + 1 < g);
+            let strengths = [next_id, next_id + 1].map(|id| {
+                if breakable {
+                    w.draw(d_f, seed, id)
+                } else {
+                    f64::INFINITY
+                }
+            });
+            new.extend(fragment_particles(&parent, axis, strengths));
+            if b.release.mode == ReleaseMode::Ramp {
+                releases.push(SiblingRelease::new(
+                    next_id,
+                    next_id + 1,
+                    sibling_overlap(parent.radius),
+                    b.release.steps,
+                    b.release.force_cap_factor * fmax.max(1e-12),
+                ));
+            }
+            next_id += 2;
+        }
+        self.world.modify_particles(Some(&keep), &new);
+        self.world.release.extend(releases);
+        self.n_broken += broken.len() as u64;
+    }
+
+    /// Runs one loading stage and records it; sets [`Simulation::stop`] when a stop condition
+    /// is met. A failure (NaN, escape) ends the run with [`StopReason::Failed`] and records
+    /// nothing (returns `None`).
+    pub fn run_stage(&mut self) -> Option<&StageRecord> {
+        let t0 = Instant::now();
+        let start_wall = self.wall_s;
+        let deadline = self
+            .config
+            .stop
+            .wall_clock_s
+            .map(|b| t0 + std::time::Duration::from_secs_f64((b - start_wall).max(0.0)));
+        let r = self.stage_inner(deadline);
+        self.wall_s = start_wall + t0.elapsed().as_secs_f64();
+        match r {
+            Ok(rec) => {
+                self.series.push(rec);
+                self.check_stop();
+            }
+            Err(e) => {
+                self.stop = Some(StopReason::Failed(e.to_string()));
+                return None;
+            }
+        }
+        self.series.last()
+    }
+
+    fn stage_inner(&mut self, deadline: Option<Instant>) -> Result<StageRecord, StepError> {
+        let e_prev = self
+            .series
+            .last()
+            .map(|s| s.void_ratio)
+            .unwrap_or_else(|| self.void_ratio());
+        let s_prev = self.series.last().map(|s| s.sigma_v).unwrap_or(0.0);
+        self.target += self.config.loading.stress_increment;
+        let broken_before = self.n_broken;
+        let mut ke_peak = 0.0f64;
+        let mut ke_before = 0.0f64;
+        let mut timeouts = 0u64;
+        loop {
+            if self.equilibrate(deadline)? {
+                timeouts += 1;
+            }
+            let broken = self.find_breaking();
+            if broken.is_empty() {
+                break;
+            }
+            ke_before = ke_before.max(self.world.particles.kinetic_energy());
+            self.break_particles(&broken);
+            let sep = self.config.breakage.separation_steps;
+            let mut done = 0;
+            while done < sep {
+                let n = 100.min(sep - done);
+                self.servo_steps(n)?;
+                done += n;
+                ke_peak = ke_peak.max(self.world.particles.kinetic_energy());
+            }
+            if self.world.particles.len() > self.config.stop.max_particles {
+                break;
+            }
+            if deadline.is_some_and(|d| Instant::now() > d) {
+                break;
+            }
+        }
+        let sigma = self.sigma_v();
+        let e = self.void_ratio();
+        self.work += 0.5 * (sigma + s_prev) * (e_prev - e).abs();
+        let gap = platen_gap(&self.world);
+        let p = &self.world.particles;
+        Ok(StageRecord {
+            target: self.target,
+            sigma_v: sigma,
+            void_ratio: e,
+            axial_strain: (self.h0 - gap) / self.h0,
+            n_particles: p.len() as u64,
+            n_broken: self.n_broken,
+            stage_broken: self.n_broken - broken_before,
+            mean_coordination: self.world.mean_contacts(),
+            work_per_solid_volume: self.work,
+            surface_area: p
+                .radius
+                .iter()
+                .map(|r| 4.0 * std::f64::consts::PI * r * r)
+                .sum(),
+            time: self.world.time,
+            steps: self.world.steps,
+            wall_s: self.wall_s,
+            dt: self.world.dt,
+            release_ke_peak: ke_peak,
+            release_ke_before: ke_before,
+            equilibrium_timeouts: timeouts,
+        })
+    }
+
+    fn check_stop(&mut self) {
+        let s = &self.config.stop;
+        self.stop = if self.target >= s.max_stress * (1.0 - 1e-12) {
+            Some(StopReason::MaxStress)
+        } else if self.world.dt < s.min_time_step {
+            Some(StopReason::MinTimeStep)
+        } else if self.world.particles.len() > s.max_particles {
+            Some(StopReason::MaxParticles)
+        } else if s.wall_clock_s.is_some_and(|b| self.wall_s >= b) {
+            Some(StopReason::WallClock)
+        } else {
+            None
+        };
+    }
+}

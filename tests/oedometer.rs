@@ -1,0 +1,159 @@
+//! The oedometer procedure: loading without breakage, breakage on a small sample, exact
+//! resume from a checkpoint, and independence of the thread count.
+
+use dembreak::oedometer::sample::{platen_gap, WALL_BOTTOM, WALL_CYLINDER, WALL_TOP};
+use dembreak::oedometer::{SceneConfig, Simulation};
+
+/// A small sample: 150 grains of 2 mm in a 12 mm cylinder (about 10 mm high).
+fn small(stress_increment: f64, max_stress: f64) -> SceneConfig {
+    let mut c = SceneConfig::default();
+    c.sample.n_particles = 150;
+    c.sample.cylinder_diameter = 0.012;
+    c.sample.prep_platen_speed = 2.0;
+    c.loading.stress_increment = stress_increment;
+    c.stop.max_stress = max_stress;
+    c
+}
+
+fn inside(sim: &Simulation) -> Result<(), String> {
+    let w = &sim.world;
+    let rc = 0.5 * sim.config.sample.cylinder_diameter;
+    let top = -w.walls[WALL_TOP].offset();
+    let bottom = w.walls[WALL_BOTTOM].offset();
+    let _ = WALL_CYLINDER;
+    for k in 0..w.particles.len() {
+        let x = w.particles.position[k];
+        let r = w.particles.radius[k];
+        if !(x[0].is_finite() && x[1].is_finite() && x[2].is_finite()) {
+            return Err(format!("particle {} not finite", w.particles.id[k]));
+        }
+        if (x[0] * x[0] + x[1] * x[1]).sqrt() > rc || x[2] < bottom || x[2] > top {
+            return Err(format!(
+                "particle {} (r = {r}) outside at {x:?}",
+                w.particles.id[k]
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn loading_without_breakage_follows_the_targets() {
+    let mut c = small(0.5e6, 3.0e6);
+    c.breakage.enabled = false;
+    let mut sim = Simulation::new(c).unwrap();
+    assert!((sim.void_ratio() - 0.75).abs() < 0.005, "e0 = {}", sim.void_ratio());
+    let mut last_e = sim.void_ratio();
+    while !sim.is_done() {
+        let r = sim.run_stage().expect("no failure").clone();
+        let tol = sim.config.loading.stress_tolerance;
+        println!(
+            "target {:.2} MPa sigma {:.4} MPa e {:.5}",
+            r.target / 1e6,
+            r.sigma_v / 1e6,
+            r.void_ratio
+        );
+        assert!(
+            (r.sigma_v - r.target).abs() <= tol * r.target,
+            "stress {} vs target {}",
+            r.sigma_v,
+            r.target
+        );
+        assert!(r.void_ratio < last_e, "void ratio must fall with stress");
+        last_e = r.void_ratio;
+        inside(&sim).unwrap();
+    }
+    assert_eq!(sim.series.len(), 6);
+    assert_eq!(sim.stop.as_ref().unwrap().name(), "max_stress");
+}
+
+#[test]
+fn breakage_keeps_particles_inside_and_conserves_mass() {
+    // Weak grains (F/d^2 strength 4 MPa) so that many break within a few MPa.
+    let mut c = small(0.5e6, 2.0e6);
+    c.breakage.fmax_strength = 4e6;
+    let mut sim = Simulation::new(c).unwrap();
+    let m0 = sim.world.particles.total_mass();
+    let v0 = sim.world.particles.solid_volume();
+    while !sim.is_done() {
+        let r = sim.run_stage().expect("no failure").clone();
+        println!(
+            "target {:.2} MPa n {} broken {} ke_peak {:.3e} J",
+            r.target / 1e6,
+            r.n_particles,
+            r.n_broken,
+            r.release_ke_peak
+        );
+        inside(&sim).unwrap();
+    }
+    let n_broken = sim.n_broken;
+    assert!(n_broken >= 20, "only {n_broken} breakages");
+    assert_eq!(sim.world.particles.len() as u64, 150 + n_broken);
+    let m1 = sim.world.particles.total_mass();
+    let v1 = sim.world.particles.solid_volume();
+    assert!(((m1 - m0) / m0).abs() < 1e-12, "mass {m0} -> {m1}");
+    assert!(((v1 - v0) / v0).abs() < 1e-12, "volume {v0} -> {v1}");
+    // Lineage: every fragment's parent is a removed id, generation >= 1.
+    let p = &sim.world.particles;
+    for k in 0..p.len() {
+        if p.generation[k] > 0 {
+            assert!(p.parent[k] < p.next_id);
+            assert!(!p.id.contains(&p.parent[k]));
+        }
+    }
+    let gap = platen_gap(&sim.world);
+    assert!(gap > 0.0);
+}
+
+fn run_series(sim: &mut Simulation, stages: usize) -> Vec<(u64, u64, u64, u64)> {
+    let mut out = Vec::new();
+    for _ in 0..stages {
+        let r = sim.run_stage().expect("no failure");
+        out.push((
+            r.sigma_v.to_bits(),
+            r.void_ratio.to_bits(),
+            r.n_particles,
+            r.steps,
+        ));
+    }
+    out
+}
+
+#[test]
+fn resumed_run_equals_uninterrupted_run_bitwise() {
+    let mut c = small(0.5e6, 10e6);
+    c.breakage.fmax_strength = 4e6;
+    let mut a = Simulation::new(c).unwrap();
+    run_series(&mut a, 2);
+    let dir = std::env::temp_dir().join(format!("dembreak-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ck = dir.join("sim.ckpt");
+    a.save_checkpoint(&ck).unwrap();
+    let rest_a = run_series(&mut a, 2);
+    let mut b = Simulation::load_checkpoint(&ck).unwrap();
+    let rest_b = run_series(&mut b, 2);
+    assert_eq!(rest_a, rest_b);
+    assert_eq!(a.world.particles.position, b.world.particles.position);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn thread_count_does_not_change_a_breakage_run() {
+    let mut c = small(0.5e6, 1.5e6);
+    c.breakage.fmax_strength = 4e6;
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut s = Simulation::new(c.clone()).unwrap();
+            let series = run_series(&mut s, 3);
+            (series, s.world.particles.position.clone())
+        })
+    };
+    let one = run(1);
+    let two = run(2);
+    assert_eq!(one.0, two.0);
+    assert_eq!(one.1, two.1);
+}
