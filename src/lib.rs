@@ -8,11 +8,13 @@
 //! - [`geometry`]: walls, the broad phase (hierarchical grid + Verlet list), contact pairs;
 //! - [`dynamics`]: particles (structure of arrays), material, contact law, integration;
 //! - [`pipeline`]: the [`pipeline::World`] that steps a scene, and per-particle loads;
+//! - [`breakage`]: stress tensor, breakage criteria, Weibull strengths and fragmentation;
 //! - [`counters`]: timing of each stage.
 //!
 //! Units are SI throughout (m, kg, s, N, Pa).
 
 pub mod bench;
+pub mod breakage;
 pub mod counters;
 pub mod dynamics;
 pub mod geometry;
