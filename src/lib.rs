@@ -8,7 +8,8 @@
 //! - [`geometry`]: walls, the broad phase (hierarchical grid + Verlet list), contact pairs;
 //! - [`dynamics`]: particles (structure of arrays), material, contact law, integration;
 //! - [`pipeline`]: the [`pipeline::World`] that steps a scene, and per-particle loads;
-//! - [`counters`]: timing of each stage.
+//! - [`counters`]: timing of each stage;
+//! - [`io`]: HDF5 output of a simulation (series, snapshots, crash-safe writes).
 //!
 //! Units are SI throughout (m, kg, s, N, Pa).
 
@@ -16,6 +17,7 @@ pub mod bench;
 pub mod counters;
 pub mod dynamics;
 pub mod geometry;
+pub mod io;
 pub mod math;
 pub mod pipeline;
 pub mod scenes;

@@ -1,0 +1,284 @@
+//! Output of one simulation as HDF5, independent of the simulation code: it takes plain data
+//! structures and writes (and reads back) the layout documented in `docs/hdf5-layout.md`.
+//!
+//! One simulation is one main file `<name>.h5` with
+//! - root attributes describing the run ([`RunInfo`], [`Status`], version numbers);
+//! - `/series`: one row per recorded stage ([`SeriesRow`]);
+//! - `/snapshots/<index>`: full particle, contact and size-class state at chosen stages
+//!   ([`Snapshot`]).
+//!
+//! While a run is in progress each snapshot lives in its own file in the side folder
+//! `<name>.h5.d/` and the main file refers to it by an HDF5 external link; every file is
+//! written to a temporary name, synced and renamed into place, so that after a crash (even
+//! SIGKILL) the main file is readable and each snapshot it refers to is complete.
+//! [`SimulationFile::consolidate`] turns a finished run into one self-contained file.
+//!
+//! Units are SI throughout (m, s, N, Pa, J); every dataset carries a `units` attribute.
+//!
+//! All HDF5 calls of the process are serialised by the `hdf5` crate under one lock: compute
+//! the arrays in parallel, write them from one thread.
+
+mod hdf5_out;
+
+pub use hdf5_out::{
+    read_header, read_series, read_snapshot, read_snapshot_file, FileHeader, SimulationFile,
+};
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Value of the root attribute `format`.
+pub const FORMAT: &str = "dembreak-simulation";
+/// Value of the root attribute `format_version`; increased on any incompatible change.
+pub const FORMAT_VERSION: i64 = 1;
+/// Version of dembreak that writes the files (root attribute `dembreak_version`).
+pub const DEMBREAK_VERSION: &str = env!("CARGO_PKG_VERSION");
+/// `parent` of a particle that is not a fragment (an original grain): `u64::MAX` = 2^64 - 1.
+pub const NO_PARENT: u64 = u64::MAX;
+
+/// Contact-pair id of wall `wall_index`: walls are given the negative ids `-1 - wall_index`
+/// (wall 0 is -1, wall 1 is -2, ...), particles their non-negative stable ids.
+pub fn wall_contact_id(wall_index: usize) -> i64 {
+    -1 - wall_index as i64
+}
+
+/// Inverse of [`wall_contact_id`]: the wall index of a negative contact id, `None` for a
+/// particle id (>= 0).
+pub fn wall_index_of(contact_id: i64) -> Option<usize> {
+    (contact_id < 0).then(|| (-1 - contact_id) as usize)
+}
+
+/// An error of the HDF5 output, with the file it concerns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputError {
+    /// File or folder concerned.
+    pub path: PathBuf,
+    /// What went wrong.
+    pub message: String,
+}
+
+impl OutputError {
+    /// An error about `path`.
+    pub fn new(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
+        Self {
+            path: path.as_ref().to_path_buf(),
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for OutputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.message)
+    }
+}
+
+impl std::error::Error for OutputError {}
+
+/// Result of the HDF5 output functions.
+pub type Result<T> = std::result::Result<T, OutputError>;
+
+/// Fixed description of a run, written as root attributes of the main file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunInfo {
+    /// Name of the simulation: the main file is `<name>.h5`. Must be a plain file name
+    /// (non-empty, no `/`, no NUL, not `.` or `..`).
+    pub name: String,
+    /// Breakage criterion used (free text, e.g. "octahedral").
+    pub criterion: String,
+    /// Seed of the random number generator.
+    pub seed: u64,
+    /// Weibull modulus m of the particle strengths, dimensionless.
+    pub weibull_modulus: f64,
+    /// Full resolved configuration, as YAML text.
+    pub config_yaml: String,
+}
+
+/// State of a run (root attribute `status`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// The simulation is in progress (or was killed without a chance to say otherwise).
+    Running,
+    /// The simulation reached its end.
+    Done,
+    /// The simulation stopped on an error (see `status_message`).
+    Failed,
+    /// The simulation was stopped from outside (signal, user).
+    Interrupted,
+}
+
+impl Status {
+    /// The string stored in the file: "running", "done", "failed" or "interrupted".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Running => "running",
+            Status::Done => "done",
+            Status::Failed => "failed",
+            Status::Interrupted => "interrupted",
+        }
+    }
+
+    /// Parses the stored string (inverse of [`Status::as_str`]).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "running" => Some(Status::Running),
+            "done" => Some(Status::Done),
+            "failed" => Some(Status::Failed),
+            "interrupted" => Some(Status::Interrupted),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One recorded stage of the compression (one row of `/series`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SeriesRow {
+    /// Vertical (axial) stress sigma_v on the top platen, Pa, compression positive.
+    pub sigma_v: f64,
+    /// Void ratio e = V_voids / V_solids, dimensionless.
+    pub void_ratio: f64,
+    /// Axial strain eps_a = (H0 - H) / H0, dimensionless, compression positive.
+    pub axial_strain: f64,
+    /// Number of particles.
+    pub n_particles: u64,
+    /// Cumulative number of breakage events since the start.
+    pub n_broken: u64,
+    /// Mean coordination number (contacts per particle, walls included), dimensionless.
+    pub mean_coordination: f64,
+    /// Work input per unit solid volume, W / V_s, J/m^3.
+    pub work_per_solid_volume: f64,
+    /// Total particle surface area, sum of 4 pi r^2, m^2.
+    pub surface_area: f64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Number of time steps done since the start.
+    pub steps: u64,
+    /// Wall-clock time since the start of the run, s.
+    pub wall_s: f64,
+}
+
+/// State of every particle at a snapshot (group `particles/`), arrays of length N.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ParticleSnapshot {
+    /// Stable particle ids.
+    pub id: Vec<u64>,
+    /// Centre positions, m.
+    pub position: Vec<[f64; 3]>,
+    /// Radii, m.
+    pub radius: Vec<f64>,
+    /// Translational velocities, m/s.
+    pub velocity: Vec<[f64; 3]>,
+    /// Strength drawn for the breakage criterion, Pa (`inf` for an unbreakable particle).
+    pub strength: Vec<f64>,
+    /// Average stress tensor of each particle, sigma = (1/V) sum_c x_c (x) f_c, as its upper
+    /// triangle (xx, xy, xz, yy, yz, zz), Pa, compression positive.
+    pub stress: Vec<[f64; 6]>,
+    /// Characteristic stress compared with `strength` by the breakage criterion, Pa.
+    pub char_stress: Vec<f64>,
+    /// Number of contacts (walls included).
+    pub coordination: Vec<u32>,
+    /// Id of the particle this one is a fragment of, [`NO_PARENT`] for an original grain.
+    pub parent: Vec<u64>,
+    /// Number of breakages between the original grain and this particle (0 = original).
+    pub generation: Vec<u32>,
+}
+
+impl ParticleSnapshot {
+    /// Number of particles N.
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+}
+
+/// The contacts at a snapshot (group `contacts/`), arrays of length M.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ContactSnapshot {
+    /// Ids of the two bodies in contact: particle ids (>= 0), or [`wall_contact_id`] for a
+    /// wall (always the second member of a particle-wall pair).
+    pub pair: Vec<[i64; 2]>,
+    /// Magnitude of the normal contact force, N (>= 0).
+    pub normal_force: Vec<f64>,
+    /// Total contact force exerted on the first body of the pair by the second, N.
+    pub force: Vec<[f64; 3]>,
+    /// Overlap delta = r_i + r_j - |x_j - x_i| (sphere-wall: r - distance), m.
+    pub overlap: Vec<f64>,
+}
+
+impl ContactSnapshot {
+    /// Number of contacts M.
+    pub fn len(&self) -> usize {
+        self.pair.len()
+    }
+
+    /// Whether there are no contacts.
+    pub fn is_empty(&self) -> bool {
+        self.pair.is_empty()
+    }
+}
+
+/// Statistics per particle size class at a snapshot (group `sizes/`), arrays of length K.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SizeClasses {
+    /// Diameter of the class (its representative diameter, as chosen by the caller), m.
+    pub diameter: Vec<f64>,
+    /// Number of particles in the class.
+    pub count: Vec<u64>,
+    /// Mass of the class over the total mass, dimensionless (sums to 1).
+    pub mass_fraction: Vec<f64>,
+    /// Mean coordination number of the class, dimensionless.
+    pub mean_coordination: Vec<f64>,
+    /// Mean characteristic stress of the load-carrying particles of the class (more than one
+    /// contact), Pa; NaN when the class has none.
+    pub mean_char_stress: Vec<f64>,
+    /// Mean strength of the particles of the class, Pa.
+    pub mean_strength: Vec<f64>,
+}
+
+impl SizeClasses {
+    /// Number of classes K.
+    pub fn len(&self) -> usize {
+        self.diameter.len()
+    }
+
+    /// Whether there are no classes.
+    pub fn is_empty(&self) -> bool {
+        self.diameter.is_empty()
+    }
+}
+
+/// Full state at one recorded stage (group `/snapshots/<index>`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Snapshot {
+    /// Snapshot number, written as a zero-padded decimal of at least 4 digits ("0003").
+    pub index: u32,
+    /// Vertical stress at the snapshot, Pa.
+    pub sigma_v: f64,
+    /// Void ratio at the snapshot, dimensionless.
+    pub void_ratio: f64,
+    /// Time step number at the snapshot.
+    pub step: u64,
+    /// Simulated time at the snapshot, s.
+    pub time: f64,
+    /// Particles.
+    pub particles: ParticleSnapshot,
+    /// Contacts.
+    pub contacts: ContactSnapshot,
+    /// Size classes.
+    pub sizes: SizeClasses,
+}
+
+/// Name of snapshot `index` inside `/snapshots`: zero-padded decimal, at least 4 digits.
+pub fn snapshot_name(index: u32) -> String {
+    format!("{index:04}")
+}
