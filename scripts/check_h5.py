@@ -232,10 +232,10 @@ class Checker:
             parent = p.get("parent")
             gen = p.get("generation")
             if parent is not None and gen is not None and len(parent) == len(gen):
-                orphan = (parent == NO_PARENT) != (gen == 0)
-                if np.any(orphan):
+                mismatch = (parent == NO_PARENT) != (gen == 0)
+                if np.any(mismatch):
                     self.fail(f"{where}/particles/parent",
-                              "parent is 2^64-1 exactly for generation 0 expected")
+                              "parent must be 2^64-1 (none) exactly when generation is 0")
         pair = c.get("pair")
         if pair is not None and ids is not None and pair.size:
             known = set(int(i) for i in ids)
@@ -253,8 +253,10 @@ class Checker:
                 self.fail(f"{where}/sizes/count", f"sums to {int(count.sum())}, N = {len(ids)}")
         if mf is not None and mf.size and abs(float(mf.sum()) - 1.0) > 1e-9:
             self.fail(f"{where}/sizes/mass_fraction", f"sums to {float(mf.sum())}, not 1")
-        sizes = {k: (len(next(iter(v.values()))) if v and next(iter(v.values())) is not None
-                     else None) for k, v in data.items()}
+        sizes = {}
+        for gname, arrays in data.items():
+            first = arrays.get(next(iter(SNAPSHOT[gname])))
+            sizes[gname] = None if first is None else len(first)
         return info, sizes
 
     def check_snapshots(self, f):

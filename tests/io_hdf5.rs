@@ -1,6 +1,10 @@
 //! HDF5 output of a simulation: exact round trip, the h5py checker, consolidation and crash
 //! safety (leftover temporary files, and a writer process killed with SIGKILL at arbitrary
 //! moments).
+//!
+//! The files live in the system temporary folder while the tests run from the package root,
+//! so every read through an external link checks that the link resolves against the main
+//! file's folder, not the working directory (h5py is run from `/` for the same reason).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -354,6 +358,13 @@ fn interrupted_snapshot_write_leaves_run_readable() {
         rows,
         "series kept by write_snapshot"
     );
+
+    // A fresh run of the same name replaces the file and drops the old snapshots.
+    let sim = SimulationFile::create(&dir, run_info("run_b")).unwrap();
+    assert!(!sim.side_dir().exists());
+    let header = read_header(&main).unwrap();
+    assert!(header.snapshots.is_empty());
+    assert!(read_series(&main).unwrap().is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -430,7 +441,12 @@ fn sigkill_never_leaves_a_broken_file() {
     let mut last_rows = 0;
     let mut verified_snapshots = 0;
     let start = Instant::now();
-    for (round, &delay) in delays.iter().enumerate() {
+    // At least one pass over the delays, then more (up to 60 kills) on a slow disk until the
+    // writer has recorded 10 stages.
+    let mut round = 0;
+    while round < delays.len() || (last_rows < 10 && round < 60) {
+        let delay = delays[round % delays.len()];
+        round += 1;
         let mut child = Command::new(&exe)
             .args([
                 "--exact",
@@ -472,8 +488,7 @@ fn sigkill_never_leaves_a_broken_file() {
         }
     }
     println!(
-        "{} kills in {:.1} s: {last_rows} series rows, {verified_snapshots} snapshot reads verified",
-        delays.len(),
+        "{round} kills in {:.1} s: {last_rows} series rows, {verified_snapshots} snapshot reads verified",
         start.elapsed().as_secs_f64()
     );
     assert!(

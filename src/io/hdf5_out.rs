@@ -455,7 +455,8 @@ pub struct FileHeader {
     /// Indices of the snapshots the file refers to, ascending.
     pub snapshots: Vec<u32>,
     /// Whether the snapshots are stored inside the file (after
-    /// [`SimulationFile::consolidate`]) rather than as external links to the side folder.
+    /// [`SimulationFile::consolidate`]) rather than as external links to the side folder
+    /// (true when there are no snapshots).
     pub consolidated: bool,
 }
 
@@ -594,11 +595,13 @@ impl SimulationFile {
             stop_reason: String::new(),
             snapshots: BTreeSet::new(),
         };
+        // The new main file (no links) first, so that a crash never leaves an old main file
+        // whose snapshots were already deleted.
+        sim.rewrite_main()?;
         let side = sim.side_dir();
         if side.exists() {
             fs::remove_dir_all(&side).at(&side, "removing the previous side folder")?;
         }
-        sim.rewrite_main()?;
         Ok(sim)
     }
 
@@ -622,7 +625,8 @@ impl SimulationFile {
             _ => PathBuf::from("."),
         };
         let expected = format!("{}.h5", header.info.name);
-        if path.file_name().map(|n| n.to_string_lossy() != expected) != Some(false) {
+        let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+        if file_name.as_deref() != Some(expected.as_str()) {
             return Err(OutputError::new(
                 path,
                 format!("file name does not match the run name (expected {expected})"),
