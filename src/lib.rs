@@ -9,6 +9,8 @@
 //! - [`dynamics`]: particles (structure of arrays), material, contact law, integration;
 //! - [`pipeline`]: the [`pipeline::World`] that steps a scene, and per-particle loads;
 //! - [`breakage`]: stress tensor, breakage criteria, Weibull strengths and fragmentation;
+//! - [`oedometer`]: the paper's experiment (sample, servo loading, breakage procedure);
+//! - [`io`]: HDF5 output of a simulation (series, snapshots, crash-safe writes);
 //! - [`counters`]: timing of each stage.
 //!
 //! Units are SI throughout (m, kg, s, N, Pa).
@@ -18,6 +20,7 @@ pub mod breakage;
 pub mod counters;
 pub mod dynamics;
 pub mod geometry;
+pub mod io;
 pub mod io_util;
 pub mod math;
 pub mod oedometer;
