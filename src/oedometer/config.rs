@@ -76,6 +76,9 @@ pub struct SampleConfig {
     pub prep_damping: f64,
     /// Largest number of hold steps at the target height. Default 20000.
     pub prep_hold_steps: u64,
+    /// The preparation stops compressing early if the platen stress exceeds this, Pa: the
+    /// sample is then jammed looser than the target void ratio (reported). Default 20e3.
+    pub prep_max_stress: f64,
 }
 
 impl Default for SampleConfig {
@@ -89,6 +92,7 @@ impl Default for SampleConfig {
             prep_platen_speed: 1.0,
             prep_damping: 0.7,
             prep_hold_steps: 20_000,
+            prep_max_stress: 20e3,
         }
     }
 }
@@ -365,6 +369,7 @@ impl SceneConfig {
         )?;
         positive("sample.prep_platen_speed", s.prep_platen_speed)?;
         in_range("sample.prep_damping", s.prep_damping, 0.0, 0.999, "[0, 1)")?;
+        positive("sample.prep_max_stress", s.prep_max_stress)?;
         self.material.validate()?;
         in_range(
             "walls.cylinder_friction",

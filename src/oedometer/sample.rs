@@ -142,14 +142,19 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
     world.compute_forces().map_err(|e| e.to_string())?;
     let speed = s.prep_platen_speed;
     let mut steps = 0u64;
-    // Compression to the target height.
-    while platen_gap(&world) > h_target {
+    // Compression to the target height (or until the sample jams at prep_max_stress).
+    let top_stress = |w: &World| w.walls[WALL_TOP].force[2] / area;
+    while platen_gap(&world) > h_target && top_stress(&world) < s.prep_max_stress {
         let dt = world.dt;
         let chunk = 200u64;
+        let smax = s.prep_max_stress;
         world
             .run_with(chunk, |w| {
                 let gap = platen_gap(w);
-                let v = speed.min(((gap - h_target) / w.dt).max(0.0));
+                let mut v = speed.min(((gap - h_target) / w.dt).max(0.0));
+                if w.walls[WALL_TOP].force[2] / area >= smax {
+                    v = 0.0;
+                }
                 w.walls[WALL_TOP].velocity = [0.0, 0.0, -v];
             })
             .map_err(|e| format!("sample preparation: {e}"))?;

@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# The main job: the quick criterion study (all four breakage criteria on the paper's sample),
+# written to results/quick/. Installs what is missing first.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+cargo run --release -- run campaigns/quick.yaml "$@"
