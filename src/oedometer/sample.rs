@@ -112,6 +112,8 @@ pub fn platen_gap(w: &World) -> f64 {
     w.walls[WALL_TOP].offset().abs() - w.walls[WALL_BOTTOM].offset()
 }
 
+/// Index of the bottom platen is [`WALL_BOTTOM`]; the particles push it down (force z < 0).
+///
 /// Prepares the sample of `cfg` (strengths are not assigned here) and returns the world with
 /// the loading material and numerics in place.
 pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
@@ -142,24 +144,26 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
     world.compute_forces().map_err(|e| e.to_string())?;
     let speed = s.prep_platen_speed;
     let mut steps = 0u64;
-    // Compression to the target height (or until the sample jams at prep_max_stress).
-    let top_stress = |w: &World| w.walls[WALL_TOP].force[2] / area;
-    while platen_gap(&world) > h_target && top_stress(&world) < s.prep_max_stress {
-        let dt = world.dt;
+    // Compression to the target height, or until the sample jams: the load reaches the
+    // bottom platen (the smaller platen stress exceeds prep_max_stress) while the grains are
+    // near equilibrium (unbalanced-force ratio below 0.05), so that a platen striking loose
+    // grains does not count.
+    let jammed = |w: &World| {
+        let s_top = w.walls[WALL_TOP].force[2] / area;
+        let s_bot = -w.walls[WALL_BOTTOM].force[2] / area;
+        s_top.min(s_bot) >= s.prep_max_stress && w.unbalanced_force_ratio() < 0.05
+    };
+    while platen_gap(&world) > h_target && !jammed(&world) {
         let chunk = 200u64;
-        let smax = s.prep_max_stress;
         world
             .run_with(chunk, |w| {
                 let gap = platen_gap(w);
-                let mut v = speed.min(((gap - h_target) / w.dt).max(0.0));
-                if w.walls[WALL_TOP].force[2] / area >= smax {
-                    v = 0.0;
-                }
+                let v = speed.min(((gap - h_target) / w.dt).max(0.0));
                 w.walls[WALL_TOP].velocity = [0.0, 0.0, -v];
             })
             .map_err(|e| format!("sample preparation: {e}"))?;
         steps += chunk;
-        if steps > 50_000_000 || dt <= 0.0 {
+        if steps > 50_000_000 {
             return Err("sample preparation did not reach the target height".into());
         }
     }
