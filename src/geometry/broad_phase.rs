@@ -68,13 +68,22 @@ impl HierarchicalGrid {
         while h0 * (1u64 << (n_levels - 1)) as f64 <= 2.0 * r_max + skin {
             n_levels += 1;
         }
-        // Bounding box of the centres.
+        // Bounding box of the finite centres. A non-finite centre (a diverged particle, which
+        // the step reports as an error) must not size the grid: it lands in a border cell and
+        // finds no partner.
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
         for x in pos {
             for a in 0..3 {
-                lo[a] = lo[a].min(x[a]);
-                hi[a] = hi[a].max(x[a]);
+                if x[a].is_finite() {
+                    lo[a] = lo[a].min(x[a]);
+                    hi[a] = hi[a].max(x[a]);
+                }
+            }
+        }
+        for a in 0..3 {
+            if lo[a] > hi[a] {
+                (lo[a], hi[a]) = (0.0, 0.0);
             }
         }
         self.origin = lo;
