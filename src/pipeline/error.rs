@@ -6,7 +6,7 @@ use std::fmt;
 /// Why a step could not be completed.
 #[derive(Clone, Debug, PartialEq)]
 pub enum StepError {
-    /// A force, torque, position or velocity became NaN or infinite.
+    /// A force, torque, position, velocity or spin became NaN or infinite.
     NonFinite {
         /// Stable id of the first (lowest-slot) particle affected.
         id: u64,

@@ -587,7 +587,11 @@ impl World {
                     vs[k] = vn;
                     ws[k] = wn;
                     if flag.kind == 0
-                        && !(is_finite(f) && is_finite(t) && is_finite(vn) && is_finite(x))
+                        && !(is_finite(f)
+                            && is_finite(t)
+                            && is_finite(vn)
+                            && is_finite(wn)
+                            && is_finite(x))
                     {
                         *flag = ChunkFlag {
                             slot: i,
@@ -617,7 +621,7 @@ impl World {
                 1 => StepError::NonFinite {
                     id,
                     step: self.steps + 1,
-                    what: "force, velocity or position",
+                    what: "force, torque, velocity, spin or position",
                 },
                 _ => StepError::Escaped {
                     id,
