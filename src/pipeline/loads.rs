@@ -22,6 +22,11 @@ pub struct ParticleLoads {
 impl World {
     /// Computes [`ParticleLoads`] from the contact forces of the last step (in parallel,
     /// deterministic: each particle sums its own contacts in a fixed order).
+    ///
+    /// Grain–grain contacts enter with their full force of the step. Wall contacts enter with
+    /// their elastic normal force plus, on frictional walls, the tangential force -kt s of the
+    /// stored history s; their viscous normal damping (which needs the mid-step velocity) is
+    /// left out.
     pub fn particle_loads(&self) -> ParticleLoads {
         let p = &self.particles;
         let pairs = &self.pairs;
@@ -29,6 +34,9 @@ impl World {
         let law = self.law;
         let n = p.len();
         let valid = pairs.incidence_start.len() == n + 1;
+        // Layout of the sphere–wall tangential history (see `World::wall_shear`).
+        let stride = walls.iter().filter(|w| w.friction > 0.0).count().max(1);
+        let has_wall_shear = self.wall_shear.len() == n * stride;
         let per: Vec<([f64; 6], f64, u32)> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -65,11 +73,22 @@ impl World {
                 }
                 let x = p.position[i];
                 let r = p.radius[i];
+                let mut n_fric = 0usize;
                 for w in walls {
+                    let fq = n_fric;
+                    if w.friction > 0.0 {
+                        n_fric += 1;
+                    }
                     if let Some(c) = w.contact(x, r) {
                         let fel = law.hertz_force(r, c.overlap);
                         let arm = r - 0.5 * c.overlap;
-                        add_contact(scale(c.normal, -arm), scale(c.normal, fel), fel);
+                        let mut f = scale(c.normal, fel);
+                        if w.friction > 0.0 && has_wall_shear {
+                            // Tangential force of the step: -kt s with the (capped) history s.
+                            let kt = 8.0 * law.g_star * (r * c.overlap).sqrt();
+                            f = axpy(f, -kt, self.wall_shear[i * stride + fq]);
+                        }
+                        add_contact(scale(c.normal, -arm), f, fel);
                     }
                 }
                 let v = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
