@@ -633,8 +633,9 @@ impl World {
         Ok(())
     }
 
-    /// Elastic energy stored in all contacts: Hertz normal energy plus the tangential spring
-    /// energy (1/2) kt |s|^2, J.
+    /// Elastic energy stored in all contacts, grain–grain and grain–wall: Hertz normal energy
+    /// (8/15) E* sqrt(R*) delta^(5/2) plus the tangential spring energy (1/2) kt |s|^2,
+    /// kt = 8 G* sqrt(R* delta), J.
     pub fn elastic_energy(&self) -> f64 {
         let mut e = 0.0;
         let p = &self.particles;
@@ -649,10 +650,21 @@ impl World {
                 }
             }
         }
+        let stride = self.wall_stride();
+        let has_wall_shear = self.wall_shear.len() == p.len() * stride;
         for i in 0..p.len() {
+            let mut n_fric = 0usize;
             for w in &self.walls {
+                let fq = n_fric;
+                if w.friction > 0.0 {
+                    n_fric += 1;
+                }
                 if let Some(c) = w.contact(p.position[i], p.radius[i]) {
                     e += self.law.hertz_energy(p.radius[i], c.overlap);
+                    if w.friction > 0.0 && has_wall_shear {
+                        let kt = 8.0 * self.law.g_star * (p.radius[i] * c.overlap).sqrt();
+                        e += 0.5 * kt * norm2(self.wall_shear[i * stride + fq]);
+                    }
                 }
             }
         }
