@@ -10,7 +10,7 @@ fn main() {
             "step {} sigma_top {:.3} MPa bottom {:.3} MPa contacts/particle {:.2} ke {:.3e}",
             w.steps,
             -w.walls[1].force[2] / a / 1e6,
-            w.walls[0].force[2] / a / 1e6 * -1.0,
+            -(w.walls[0].force[2] / a / 1e6),
             w.mean_contacts(),
             w.particles.kinetic_energy()
         );
