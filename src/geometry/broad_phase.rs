@@ -268,8 +268,12 @@ mod tests {
             .collect();
         let mut g = HierarchicalGrid::default();
         let mut keys = Vec::new();
-        g.build(&pos, &radius, 0.002, &mut keys);
-        assert!(g.n_levels() >= 5);
-        assert_eq!(keys, brute(&pos, &radius, 0.002));
+        // A skin below the smallest diameter (3.1e-4 m) spreads the 32:1 size range over
+        // 6 levels (h_0 = 2 r_min + skin); a large one leaves 4.
+        for (skin, levels) in [(0.0002, 6), (0.002, 4)] {
+            g.build(&pos, &radius, skin, &mut keys);
+            assert_eq!(g.n_levels(), levels, "skin {skin}");
+            assert_eq!(keys, brute(&pos, &radius, skin), "skin {skin}");
+        }
     }
 }
