@@ -68,13 +68,22 @@ impl HierarchicalGrid {
         while h0 * (1u64 << (n_levels - 1)) as f64 <= 2.0 * r_max + skin {
             n_levels += 1;
         }
-        // Bounding box of the centres.
+        // Bounding box of the finite centres. A non-finite centre (a diverged particle, which
+        // the step reports as an error) must not size the grid: it lands in a border cell and
+        // finds no partner.
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
         for x in pos {
             for a in 0..3 {
-                lo[a] = lo[a].min(x[a]);
-                hi[a] = hi[a].max(x[a]);
+                if x[a].is_finite() {
+                    lo[a] = lo[a].min(x[a]);
+                    hi[a] = hi[a].max(x[a]);
+                }
+            }
+        }
+        for a in 0..3 {
+            if lo[a] > hi[a] {
+                (lo[a], hi[a]) = (0.0, 0.0);
             }
         }
         self.origin = lo;
@@ -259,8 +268,12 @@ mod tests {
             .collect();
         let mut g = HierarchicalGrid::default();
         let mut keys = Vec::new();
-        g.build(&pos, &radius, 0.002, &mut keys);
-        assert!(g.n_levels() >= 5);
-        assert_eq!(keys, brute(&pos, &radius, 0.002));
+        // A skin below the smallest diameter (3.1e-4 m) spreads the 32:1 size range over
+        // 6 levels (h_0 = 2 r_min + skin); a large one leaves 4.
+        for (skin, levels) in [(0.0002, 6), (0.002, 4)] {
+            g.build(&pos, &radius, skin, &mut keys);
+            assert_eq!(g.n_levels(), levels, "skin {skin}");
+            assert_eq!(keys, brute(&pos, &radius, skin), "skin {skin}");
+        }
     }
 }

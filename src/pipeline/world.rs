@@ -745,7 +745,11 @@ impl World {
                     vs[k] = vn;
                     ws[k] = wn;
                     if flag.kind == 0
-                        && !(is_finite(f) && is_finite(t) && is_finite(vn) && is_finite(x))
+                        && !(is_finite(f)
+                            && is_finite(t)
+                            && is_finite(vn)
+                            && is_finite(wn)
+                            && is_finite(x))
                     {
                         *flag = ChunkFlag {
                             slot: i,
@@ -778,7 +782,7 @@ impl World {
                 1 => StepError::NonFinite {
                     id,
                     step: self.steps + 1,
-                    what: "force, velocity or position",
+                    what: "force, torque, velocity, spin or position",
                 },
                 _ => StepError::Escaped {
                     id,
@@ -790,8 +794,9 @@ impl World {
         Ok(())
     }
 
-    /// Elastic energy stored in all contacts: Hertz normal energy plus the tangential spring
-    /// energy (1/2) kt |s|^2, J.
+    /// Elastic energy stored in all contacts, grain–grain and grain–wall: Hertz normal energy
+    /// (8/15) E* sqrt(R*) delta^(5/2) plus the tangential spring energy (1/2) kt |s|^2,
+    /// kt = 8 G* sqrt(R* delta), J.
     pub fn elastic_energy(&self) -> f64 {
         let mut e = 0.0;
         let p = &self.particles;
@@ -806,10 +811,21 @@ impl World {
                 }
             }
         }
+        let stride = self.wall_stride();
+        let has_wall_shear = self.wall_shear.len() == p.len() * stride;
         for i in 0..p.len() {
+            let mut n_fric = 0usize;
             for w in &self.walls {
+                let fq = n_fric;
+                if w.friction > 0.0 {
+                    n_fric += 1;
+                }
                 if let Some(c) = w.contact(p.position[i], p.radius[i]) {
                     e += self.law.hertz_energy(p.radius[i], c.overlap);
+                    if w.friction > 0.0 && has_wall_shear {
+                        let kt = 8.0 * self.law.g_star * (p.radius[i] * c.overlap).sqrt();
+                        e += 0.5 * kt * norm2(self.wall_shear[i * stride + fq]);
+                    }
                 }
             }
         }
@@ -848,9 +864,9 @@ impl World {
         for i in 0..p.len() {
             let mut f = p.force[i];
             if alpha > 0.0 {
-                for d in 0..3 {
-                    let s = sign(f[d]) * sign(p.velocity[i][d]);
-                    f[d] /= 1.0 - alpha * s;
+                let v = p.velocity[i];
+                for (fd, vd) in f.iter_mut().zip(v) {
+                    *fd /= 1.0 - alpha * sign(*fd) * sign(vd);
                 }
             }
             res += norm(f);
