@@ -6,7 +6,12 @@ fn main() {
     }
     let t = std::time::Instant::now();
     let mut sim = Simulation::new(cfg).unwrap();
-    println!("prep: {:?} in {:.1}s dt {:.3e}", sim.prep, t.elapsed().as_secs_f64(), sim.world.dt);
+    println!(
+        "prep: {:?} in {:.1}s dt {:.3e}",
+        sim.prep,
+        t.elapsed().as_secs_f64(),
+        sim.world.dt
+    );
     while !sim.is_done() {
         if let Some(r) = sim.run_stage() {
             println!("target {:.3} MPa sigma {:.3} e {:.4} n {} broken {} (+{}) Z {:.2} steps {} wall {:.1}s dt {:.2e} kepk {:.2e} to {}",

@@ -49,7 +49,11 @@ fn paper_sample_is_prepared_at_the_target_void_ratio() {
     let (world, rep) = dembreak::oedometer::sample::prepare(&c).unwrap();
     println!("{rep:?}");
     assert_eq!(world.particles.len(), 857);
-    assert!((rep.void_ratio - 0.75).abs() <= 0.005, "e0 = {}", rep.void_ratio);
+    assert!(
+        (rep.void_ratio - 0.75).abs() <= 0.005,
+        "e0 = {}",
+        rep.void_ratio
+    );
     assert!(rep.sigma_v < c.sample.prep_max_stress);
     assert!(rep.mean_coordination > 3.0, "Z = {}", rep.mean_coordination);
 }

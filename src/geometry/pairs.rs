@@ -78,7 +78,11 @@ impl PairList {
             self.shear.resize(self.keys.len(), [0.0; 3]);
             let (old_k, old_s) = (&self.scratch_keys, &self.scratch_shear);
             // A previous list without history (friction just switched on) carries nothing.
-            let old_k = if old_s.len() == old_k.len() { &old_k[..] } else { &[] };
+            let old_k = if old_s.len() == old_k.len() {
+                &old_k[..]
+            } else {
+                &[]
+            };
             let mut a = 0usize;
             for (b, &k) in self.keys.iter().enumerate() {
                 while a < old_k.len() && old_k[a] < k {

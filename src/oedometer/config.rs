@@ -407,7 +407,10 @@ impl SceneConfig {
         if b.release.steps == 0 {
             return Err("breakage.release.steps = 0: must be at least 1".into());
         }
-        positive("breakage.release.force_cap_factor", b.release.force_cap_factor)?;
+        positive(
+            "breakage.release.force_cap_factor",
+            b.release.force_cap_factor,
+        )?;
         if let Some(d) = b.min_diameter {
             positive("breakage.min_diameter", d)?;
         }

@@ -135,36 +135,47 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
     params.local_damping = s.prep_damping;
     params.gravity = None;
     let mut world = World::new(prep_material, params, oedometer_walls(cfg, h_insert))?;
-    let ps: Vec<NewParticle> = pts
-        .iter()
-        .map(|&p| NewParticle::at_rest(p, r))
-        .collect();
+    let ps: Vec<NewParticle> = pts.iter().map(|&p| NewParticle::at_rest(p, r)).collect();
     world.add_particles(&ps);
     world.sort_spatially();
     world.compute_forces().map_err(|e| e.to_string())?;
     let speed = s.prep_platen_speed;
     let mut steps = 0u64;
-    // Compression to the target height, or until the sample jams: the load reaches the
-    // bottom platen (the smaller platen stress exceeds prep_max_stress) while the grains are
-    // near equilibrium (unbalanced-force ratio below 0.05), so that a platen striking loose
-    // grains does not count.
+    // Compression at `prep_platen_speed` to the target height, or until the sample jams
+    // (the load reaches the bottom platen, the smaller platen stress exceeds prep_max_stress,
+    // with the grains near equilibrium, unbalanced-force ratio below 0.05, so that grains
+    // thrown by the platen against the bottom do not count).
+    let smax = s.prep_max_stress;
+    let sigma_top = |w: &World| w.walls[WALL_TOP].force[2] / area;
     let jammed = |w: &World| {
-        let s_top = w.walls[WALL_TOP].force[2] / area;
-        let s_bot = -w.walls[WALL_BOTTOM].force[2] / area;
-        s_top.min(s_bot) >= s.prep_max_stress && w.unbalanced_force_ratio() < 0.05
+        sigma_top(w).min(-w.walls[WALL_BOTTOM].force[2] / area) >= smax
+            && w.unbalanced_force_ratio() < 0.05
     };
-    while platen_gap(&world) > h_target && !jammed(&world) {
-        let chunk = 200u64;
+    while platen_gap(&world) > h_target {
+        if jammed(&world) {
+            // Halt and see whether the load persists (a real jam) or relaxes (a transient).
+            world.walls[WALL_TOP].velocity = [0.0; 3];
+            world
+                .run(2000)
+                .map_err(|e| format!("sample preparation: {e}"))?;
+            steps += 2000;
+            if sigma_top(&world).min(-world.walls[WALL_BOTTOM].force[2] / area) >= 0.5 * smax {
+                break;
+            }
+        }
+        let chunk = 100u64;
         world
             .run_with(chunk, |w| {
                 let gap = platen_gap(w);
-                let v = speed.min(((gap - h_target) / w.dt).max(0.0));
+                let v = speed.min((gap - h_target) / w.dt).max(0.0);
                 w.walls[WALL_TOP].velocity = [0.0, 0.0, -v];
             })
             .map_err(|e| format!("sample preparation: {e}"))?;
         steps += chunk;
-        if steps > 50_000_000 {
-            return Err("sample preparation did not reach the target height".into());
+        if steps > 20_000_000 {
+            return Err(format!(
+                "sample preparation: the platen did not reach the target height in {steps} steps"
+            ));
         }
     }
     world.walls[WALL_TOP].velocity = [0.0; 3];
@@ -182,6 +193,26 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
         }
     }
     steps += held;
+    // A sample jammed above prep_max_stress at rest is let back to it by the loading servo
+    // law (the platen may only rise), so it starts loading from a low stress.
+    let gain = cfg.loading.servo_gain;
+    let mut relax = 0u64;
+    while sigma_top(&world) > smax && relax < 400_000 {
+        world
+            .run_with(100, |w| {
+                let top = &w.walls[WALL_TOP];
+                let sigma = top.force[2] / area;
+                let v = if top.stiffness > 0.0 {
+                    (gain * (smax - sigma) * area / (top.stiffness * w.dt)).min(0.0)
+                } else {
+                    0.0
+                };
+                w.walls[WALL_TOP].velocity = [0.0, 0.0, -v.max(-speed)];
+            })
+            .map_err(|e| format!("sample preparation: {e}"))?;
+        relax += 100;
+    }
+    steps += relax;
     let gap = platen_gap(&world);
     let report = PrepReport {
         void_ratio: (area * gap - vs) / vs,

@@ -553,7 +553,8 @@ impl World {
                     let base = c * PAIR_CHUNK;
                     for k in 0..outs.len() {
                         let key = keys[base + k];
-                        outs[k] = pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut shears[k], 0.0);
+                        outs[k] =
+                            pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut shears[k], 0.0);
                     }
                 });
         } else {
@@ -567,7 +568,8 @@ impl World {
                     let mut dummy = [0.0; 3];
                     for k in 0..outs.len() {
                         let key = keys[base + k];
-                        outs[k] = pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut dummy, 0.0);
+                        outs[k] =
+                            pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut dummy, 0.0);
                     }
                 });
         }
