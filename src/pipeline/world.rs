@@ -687,9 +687,9 @@ impl World {
         for i in 0..p.len() {
             let mut f = p.force[i];
             if alpha > 0.0 {
-                for d in 0..3 {
-                    let s = sign(f[d]) * sign(p.velocity[i][d]);
-                    f[d] /= 1.0 - alpha * s;
+                for (fd, vd) in f.iter_mut().zip(p.velocity[i]) {
+                    let s = sign(*fd) * sign(vd);
+                    *fd /= 1.0 - alpha * s;
                 }
             }
             res += norm(f);
