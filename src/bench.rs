@@ -1,1 +1,442 @@
-//! Benchmarks (see `dembreak bench`): fixed scenes timed over fixed numbers of steps.
+//! Benchmarks (see `dembreak bench` and `docs/benchmark.md`): fixed oedometer scenes timed
+//! over fixed numbers of steps, one rayon pool per thread count.
+//!
+//! For each scene the world is built and warmed up (untimed), then for each thread count t a
+//! clone of the warmed world runs the timed steps inside
+//! `rayon::ThreadPoolBuilder::new().num_threads(t)` via `pool.install(|| world.run(n))`.
+//! The timed steps are split into a few equal chunks; only the `run` calls are timed, and the
+//! contacts are counted between chunks (outside the timing). Reported:
+//! - particle-steps per second = N × timed steps / wall seconds of the timed runs;
+//! - contacts per second = mean contacts × timed steps / wall seconds, where a contact is a
+//!   touching sphere pair or a sphere touching a wall, averaged over the chunk ends;
+//! - mean contacts per particle = (2 × touching pairs + wall contacts) / N, same average;
+//! - the platen stress at the end, Pa (a sanity check of the mechanics).
+//!
+//! The stage timers of [`crate::counters::Counters`] are collected in a separate, shorter,
+//! untimed run on one thread ([`profile_scene`]).
+
+use crate::counters::Counters;
+use crate::pipeline::{StepError, World};
+use crate::scenes;
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// A benchmark scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scene {
+    /// (a) The peers' oedometer of 857 monodisperse 2 mm spheres ([`scenes::peer_oedometer`]).
+    Peer857,
+    /// (b) The same oedometer scaled to 20 000 spheres.
+    Peer20000,
+    /// (c) About 20 000 polydisperse spheres, 2 mm to 0.125 mm (16:1), fractal counts D = 2.5
+    /// ([`scenes::poly_oedometer`]).
+    Poly16,
+}
+
+impl Scene {
+    /// All scenes, in order a, b, c.
+    pub const ALL: [Scene; 3] = [Scene::Peer857, Scene::Peer20000, Scene::Poly16];
+
+    /// Parses `a`, `b`, `c` or `all` (also comma-separated lists such as `a,c`).
+    pub fn parse_list(s: &str) -> Result<Vec<Scene>, String> {
+        let mut out = Vec::new();
+        for t in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+            match t {
+                "a" => out.push(Scene::Peer857),
+                "b" => out.push(Scene::Peer20000),
+                "c" => out.push(Scene::Poly16),
+                "all" => out.extend_from_slice(&Scene::ALL),
+                _ => return Err(format!("scene `{t}`: expected a, b, c or all")),
+            }
+        }
+        if out.is_empty() {
+            return Err("no scene given: expected a, b, c or all".into());
+        }
+        out.dedup();
+        Ok(out)
+    }
+
+    /// The one-letter key used in outputs (`a`, `b`, `c`).
+    pub fn key(self) -> &'static str {
+        match self {
+            Scene::Peer857 => "a",
+            Scene::Peer20000 => "b",
+            Scene::Poly16 => "c",
+        }
+    }
+
+    /// A short human description.
+    pub fn description(self) -> &'static str {
+        match self {
+            Scene::Peer857 => "peer oedometer, 857 x 2 mm",
+            Scene::Peer20000 => "peer oedometer, 20000 x 2 mm",
+            Scene::Poly16 => "polydisperse 2-0.125 mm, D = 2.5",
+        }
+    }
+
+    /// Builds the scene at its starting state (static, stressed packing).
+    pub fn build(self) -> Result<World, String> {
+        match self {
+            Scene::Peer857 => scenes::peer_oedometer(857),
+            Scene::Peer20000 => scenes::peer_oedometer(20000),
+            Scene::Poly16 => scenes::poly_oedometer(),
+        }
+    }
+
+    /// Untimed warm-up steps before the timed phase (the peers' protocol for a and b).
+    pub fn warmup_steps(self) -> u64 {
+        match self {
+            Scene::Peer857 | Scene::Peer20000 => 5_000,
+            Scene::Poly16 => 2_000,
+        }
+    }
+
+    /// Timed steps (the peers' protocol for a and b).
+    pub fn timed_steps(self) -> u64 {
+        match self {
+            Scene::Peer857 => 50_000,
+            Scene::Peer20000 | Scene::Poly16 => 5_000,
+        }
+    }
+
+    /// Steps of the untimed stage-timer run.
+    pub fn profile_steps(self) -> u64 {
+        match self {
+            Scene::Peer857 => 5_000,
+            Scene::Peer20000 | Scene::Poly16 => 500,
+        }
+    }
+}
+
+/// One timed run: a scene at one thread count.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BenchResult {
+    /// Scene key (`a`, `b`, `c`).
+    pub scene: String,
+    /// Human description of the scene.
+    pub description: String,
+    /// Threads of the rayon pool.
+    pub threads: usize,
+    /// Number of particles N.
+    pub particles: usize,
+    /// Largest over smallest particle diameter.
+    pub size_ratio: f64,
+    /// Untimed warm-up steps run before.
+    pub warmup_steps: u64,
+    /// Timed steps.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Wall-clock seconds of the timed steps.
+    pub wall_s: f64,
+    /// N × steps / wall_s.
+    pub particle_steps_per_s: f64,
+    /// Mean contacts (touching pairs + sphere–wall contacts) × steps / wall_s.
+    pub contacts_per_s: f64,
+    /// Mean contacts per particle, (2 touching pairs + wall contacts) / N, averaged over the
+    /// timed phase.
+    pub mean_contacts: f64,
+    /// Mean number of listed (Verlet) pairs over the timed phase.
+    pub listed_pairs: f64,
+    /// Neighbour-list rebuilds during the timed phase.
+    pub rebuilds: u64,
+    /// Top-platen stress at the start of the timed phase, Pa (compression positive).
+    pub start_stress_pa: f64,
+    /// Top-platen stress at the end of the timed phase, Pa (compression positive).
+    pub end_stress_pa: f64,
+}
+
+/// What [`run_bench`] runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchOptions {
+    /// Scenes, in order.
+    pub scenes: Vec<Scene>,
+    /// Thread counts, in order.
+    pub threads: Vec<usize>,
+    /// Overrides the timed steps of every scene.
+    pub steps: Option<u64>,
+    /// Overrides the warm-up steps of every scene.
+    pub warmup: Option<u64>,
+    /// Collect the stage timers in a separate untimed run (see [`profile_scene`]).
+    pub profile: bool,
+}
+
+impl Default for BenchOptions {
+    /// All scenes, thread counts 1 and the number of available cores (if more than one),
+    /// the scenes' own step counts, stage timers on.
+    fn default() -> Self {
+        Self {
+            scenes: Scene::ALL.to_vec(),
+            threads: default_threads(),
+            steps: None,
+            warmup: None,
+            profile: true,
+        }
+    }
+}
+
+/// Thread counts 1 and `std::thread::available_parallelism()` (when above 1).
+pub fn default_threads() -> Vec<usize> {
+    let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if n > 1 {
+        vec![1, n]
+    } else {
+        vec![1]
+    }
+}
+
+/// Contacts now: touching sphere pairs plus sphere–wall contacts (from the last force
+/// evaluation).
+pub fn contact_count(world: &World) -> usize {
+    world.pairs.n_touching() + world.walls.iter().map(|w| w.n_contacts).sum::<usize>()
+}
+
+/// Largest over smallest particle radius (1 for a monodisperse scene).
+pub fn size_ratio(world: &World) -> f64 {
+    world.particles.max_radius() / world.particles.min_radius()
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("thread pool of {threads}: {e}"))
+}
+
+/// Runs `steps` untimed steps in a pool of `threads` threads.
+pub fn warm_up(world: &mut World, threads: usize, steps: u64) -> Result<(), String> {
+    pool(threads)?
+        .install(|| world.run(steps))
+        .map_err(|e| e.to_string())
+}
+
+/// Times `steps` steps of `world` in a pool of `threads` threads, in `chunks` equal runs
+/// (contacts are counted after each, outside the timing).
+pub fn time_scene(
+    scene: Scene,
+    world: &mut World,
+    threads: usize,
+    steps: u64,
+    warmup_steps: u64,
+    chunks: u64,
+) -> Result<BenchResult, String> {
+    let pool = pool(threads)?;
+    let chunks = chunks.clamp(1, steps.max(1));
+    let start_stress = scenes::platen_stress(world);
+    let rebuilds0 = world.counters.rebuilds;
+    let (mut contacts, mut listed, mut touching_ends) = (0.0f64, 0.0f64, 0.0f64);
+    let mut wall = Duration::ZERO;
+    let n = world.particles.len();
+    pool.install(|| -> Result<(), StepError> {
+        let mut done = 0;
+        for c in 0..chunks {
+            let m = (steps * (c + 1)) / chunks - done;
+            let t0 = Instant::now();
+            world.run(m)?;
+            wall += t0.elapsed();
+            done += m;
+            let pairs = world.pairs.n_touching();
+            let wallc: usize = world.walls.iter().map(|w| w.n_contacts).sum();
+            contacts += (pairs + wallc) as f64;
+            touching_ends += (2 * pairs + wallc) as f64;
+            listed += world.pairs.len() as f64;
+        }
+        Ok(())
+    })
+    .map_err(|e| e.to_string())?;
+    let k = chunks as f64;
+    let wall_s = wall.as_secs_f64();
+    Ok(BenchResult {
+        scene: scene.key().into(),
+        description: scene.description().into(),
+        threads,
+        particles: n,
+        size_ratio: size_ratio(world),
+        warmup_steps,
+        steps,
+        dt_s: world.dt,
+        wall_s,
+        particle_steps_per_s: n as f64 * steps as f64 / wall_s,
+        contacts_per_s: contacts / k * steps as f64 / wall_s,
+        mean_contacts: touching_ends / k / n as f64,
+        listed_pairs: listed / k,
+        rebuilds: world.counters.rebuilds - rebuilds0,
+        start_stress_pa: start_stress,
+        end_stress_pa: scenes::platen_stress(world),
+    })
+}
+
+/// Stage timers of a separate untimed run.
+#[derive(Clone, Debug)]
+pub struct Profile {
+    /// Scene key.
+    pub scene: String,
+    /// Threads of the pool.
+    pub threads: usize,
+    /// Particles.
+    pub particles: usize,
+    /// Steps run.
+    pub steps: u64,
+    /// Wall seconds of the whole run (with the timers on).
+    pub wall_s: f64,
+    /// The stage timers.
+    pub counters: Counters,
+}
+
+impl Profile {
+    /// Particle-steps per second of the profiled run (timers on).
+    pub fn particle_steps_per_s(&self) -> f64 {
+        self.particles as f64 * self.steps as f64 / self.wall_s
+    }
+
+    /// A multi-line table: per stage seconds, microseconds per step, share of the wall time;
+    /// `untimed_rate` (particle-steps/s of the timed run at the same thread count) gives the
+    /// overhead of the timers.
+    pub fn table(&self, untimed_rate: Option<f64>) -> String {
+        let c = &self.counters;
+        let steps = self.steps.max(1) as f64;
+        let mut stages = vec![
+            ("integrate (kick, drift, walls)", c.integrate.seconds()),
+            ("neighbour rebuild", c.neighbour_rebuild.seconds()),
+            ("pair forces", c.pair_forces.seconds()),
+            ("gather + second kick", c.gather.seconds()),
+        ];
+        let counted: f64 = stages.iter().map(|s| s.1).sum();
+        stages.push(("other (outside the timers)", self.wall_s - counted));
+        let mut out = format!(
+            "stage timers, scene {} ({} particles), {} thread(s), {} steps, {:.3e} particle-steps/s with timers on",
+            self.scene,
+            self.particles,
+            self.threads,
+            self.steps,
+            self.particle_steps_per_s()
+        );
+        if let Some(r) = untimed_rate {
+            out.push_str(&format!(" ({r:.3e} in the timed run without timers)"));
+        }
+        out.push('\n');
+        for (name, s) in stages {
+            out.push_str(&format!(
+                "  {name:<32} {s:>9.4} s {:>10.2} us/step {:>6.1} %  {:>7.1} ns/particle-step\n",
+                s / steps * 1e6,
+                s / self.wall_s * 100.0,
+                s / (steps * self.particles as f64) * 1e9
+            ));
+        }
+        let rb = c.rebuilds.max(1);
+        out.push_str(&format!(
+            "  neighbour rebuilds {} (one per {:.0} steps, {:.1} us each)\n",
+            c.rebuilds,
+            steps / rb as f64,
+            c.neighbour_rebuild.seconds() / rb as f64 * 1e6
+        ));
+        out
+    }
+}
+
+/// Runs `steps` steps of a clone of `world` on `threads` threads with the stage timers on.
+pub fn profile_scene(
+    scene: Scene,
+    world: &World,
+    threads: usize,
+    steps: u64,
+) -> Result<Profile, String> {
+    let mut w = world.clone();
+    w.counters = Counters {
+        enabled: true,
+        ..Counters::default()
+    };
+    let pool = pool(threads)?;
+    let t0 = Instant::now();
+    pool.install(|| w.run(steps)).map_err(|e| e.to_string())?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    Ok(Profile {
+        scene: scene.key().into(),
+        threads,
+        particles: w.particles.len(),
+        steps,
+        wall_s,
+        counters: w.counters,
+    })
+}
+
+/// Everything [`run_bench`] measured.
+#[derive(Clone, Debug, Default)]
+pub struct BenchReport {
+    /// One result per scene × thread count, in run order.
+    pub results: Vec<BenchResult>,
+    /// One stage-timer profile per scene (one thread).
+    pub profiles: Vec<Profile>,
+}
+
+/// Runs the benchmark: per scene, build, warm up (on the largest thread count, untimed),
+/// then time a clone of the warmed world at each thread count, then (if asked) profile one
+/// thread. `on_result` / `on_profile` are called as results arrive.
+pub fn run_bench(
+    opts: &BenchOptions,
+    mut on_result: impl FnMut(&BenchResult),
+    mut on_profile: impl FnMut(&Profile, Option<f64>),
+) -> Result<BenchReport, String> {
+    let mut report = BenchReport::default();
+    let max_t = opts.threads.iter().copied().max().unwrap_or(1).max(1);
+    for &scene in &opts.scenes {
+        let mut world = scene.build()?;
+        let warm = opts.warmup.unwrap_or(scene.warmup_steps());
+        let steps = opts.steps.unwrap_or(scene.timed_steps());
+        warm_up(&mut world, max_t, warm)?;
+        let chunks = if scene == Scene::Peer857 { 20 } else { 10 };
+        for &t in &opts.threads {
+            let mut w = world.clone();
+            let r = time_scene(scene, &mut w, t.max(1), steps, warm, chunks)?;
+            on_result(&r);
+            report.results.push(r);
+        }
+        if opts.profile {
+            let p = profile_scene(scene, &world, 1, scene.profile_steps().min(steps.max(1)))?;
+            let base = report
+                .results
+                .iter()
+                .find(|r| r.scene == scene.key() && r.threads == 1)
+                .map(|r| r.particle_steps_per_s);
+            on_profile(&p, base);
+            report.profiles.push(p);
+        }
+    }
+    Ok(report)
+}
+
+/// Header of the aligned table printed by `dembreak bench` (see [`table_row`]).
+pub fn table_header() -> String {
+    format!(
+        "{:<5} {:>6} {:>6} {:>4} {:>7} {:>9} {:>12} {:>11} {:>9} {:>9} {:>8}",
+        "scene",
+        "N",
+        "dmax/d",
+        "thr",
+        "steps",
+        "wall s",
+        "p-steps/s",
+        "contacts/s",
+        "cont/part",
+        "end MPa",
+        "rebuilds"
+    )
+}
+
+/// One aligned table row.
+pub fn table_row(r: &BenchResult) -> String {
+    format!(
+        "{:<5} {:>6} {:>6.1} {:>4} {:>7} {:>9.3} {:>12.3e} {:>11.3e} {:>9.2} {:>9.3} {:>8}",
+        r.scene,
+        r.particles,
+        r.size_ratio,
+        r.threads,
+        r.steps,
+        r.wall_s,
+        r.particle_steps_per_s,
+        r.contacts_per_s,
+        r.mean_contacts,
+        r.end_stress_pa / 1e6,
+        r.rebuilds
+    )
+}

@@ -3,6 +3,7 @@
 
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::{IntegrationParameters, Material};
+use crate::geometry::walls::WallShape;
 use crate::geometry::Wall;
 use crate::pipeline::World;
 use std::io::Read;
@@ -96,5 +97,423 @@ pub fn peer_oedometer(n: usize) -> Result<World, String> {
     w.add_particles(&ps);
     w.sort_spatially();
     w.compute_forces().map_err(|e| e.to_string())?;
+    Ok(w)
+}
+
+/// Writes `<name>.xyzr.gz` (one sphere per line: x y z r, m) and `<name>.ztop` (platen
+/// height, m) into `dir`. Positions keep 9 significant digits (0.1 nm at the scale of the
+/// oedometer, under 1e-3 of the smallest contact overlap), radii are written exactly.
+pub fn write_packing(dir: &Path, name: &str, pk: &Packing) -> Result<(), String> {
+    use std::io::Write;
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let path = dir.join(format!("{name}.xyzr.gz"));
+    let f = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut gz = flate2::write::GzEncoder::new(f, flate2::Compression::best());
+    let mut text = String::with_capacity(pk.spheres.len() * 64);
+    for s in &pk.spheres {
+        text.push_str(&format!(
+            "{:.8e} {:.8e} {:.8e} {:e}\n",
+            s[0], s[1], s[2], s[3]
+        ));
+    }
+    gz.write_all(text.as_bytes())
+        .and_then(|_| gz.finish().map(|_| ()))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let zt = dir.join(format!("{name}.ztop"));
+    std::fs::write(&zt, format!("{:e}\n", pk.z_top)).map_err(|e| format!("{}: {e}", zt.display()))
+}
+
+/// Compressive stress on a plane wall, Pa: -(F · n) / `area`, with F the force exerted by the
+/// particles on the wall and n its normal into the domain (compression positive).
+pub fn wall_stress(wall: &Wall, area: f64) -> f64 {
+    match wall.shape {
+        WallShape::Plane { normal, .. } => -crate::math::dot(wall.force, normal) / area,
+        WallShape::CylinderInside { .. } => f64::NAN,
+    }
+}
+
+/// Radius of the first cylinder wall of `world`, m (NaN if there is none).
+pub fn cylinder_radius(world: &World) -> f64 {
+    world
+        .walls
+        .iter()
+        .find_map(|w| match w.shape {
+            WallShape::CylinderInside { radius, .. } => Some(radius),
+            _ => None,
+        })
+        .unwrap_or(f64::NAN)
+}
+
+/// Vertical stress on the top platen (wall 1) of an oedometer built by this module, Pa
+/// (compression positive): the platen force over pi R^2, R the cylinder radius.
+pub fn platen_stress(world: &World) -> f64 {
+    let rc = cylinder_radius(world);
+    wall_stress(&world.walls[1], std::f64::consts::PI * rc * rc)
+}
+
+/// Radius of the oedometer cylinder of the polydisperse benchmark packing `poly16`, m.
+pub const POLY16_CYLINDER_RADIUS: f64 = 4.0e-3;
+
+/// Recipe of a polydisperse oedometer packing (see [`make_poly_packing`]).
+///
+/// Size class k = 0..`n_classes` has diameter d_k = `d_max` 2^(-k/3) and a number of grains
+/// N_k = round(C 2^(D k / 3)) (a fractal distribution of dimension D = `fractal_dimension`:
+/// the number of grains larger than d grows as d^(-D)), with C chosen so that the total is
+/// about `n_target`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolyPackingSpec {
+    /// Wanted total number of grains (the rounded class counts sum to about this).
+    pub n_target: usize,
+    /// Largest diameter, m.
+    pub d_max: f64,
+    /// Number of size classes (13 gives d_max / d_min = 2^4 = 16).
+    pub n_classes: usize,
+    /// Fractal dimension D of the counts, dimensionless.
+    pub fractal_dimension: f64,
+    /// Radius of the oedometer cylinder, m.
+    pub cylinder_radius: f64,
+    /// Solid fraction at which the grains are inserted (sets the height of the tall
+    /// insertion cylinder), dimensionless.
+    pub insertion_fraction: f64,
+    /// Vertical stress the top platen presses the frictionless sample to, Pa.
+    pub target_stress: f64,
+    /// Largest platen speed, in smallest radii per time step.
+    pub max_speed: f64,
+    /// Gain alpha of the stress servo, dimensionless in (0, 1]: the fraction of the stress
+    /// error the platen would remove per servo update if only its own contacts deformed.
+    pub servo_gain: f64,
+    /// Cundall local damping used while pressing, dimensionless in [0, 1).
+    pub local_damping: f64,
+    /// Relative tolerance on the platen stress for equilibrium.
+    pub stress_tolerance: f64,
+    /// Unbalanced-force ratio below which the pressed sample counts as static.
+    pub unbalanced_tolerance: f64,
+    /// Largest number of pressing steps before giving up.
+    pub max_steps: u64,
+    /// Steps run at the end with friction and restitution restored and the platen fixed.
+    pub settle_steps: u64,
+    /// Seed of the insertion (ChaCha8 stream), so the packing is reproducible.
+    pub seed: u64,
+}
+
+impl PolyPackingSpec {
+    /// The recipe of `data/packings/poly16`: about 20 000 grains, 2 mm to 0.125 mm (16:1),
+    /// D = 2.5, cylinder radius [`POLY16_CYLINDER_RADIUS`], pressed to 5 MPa.
+    pub fn poly16() -> Self {
+        Self {
+            n_target: 20_000,
+            d_max: 2.0e-3,
+            n_classes: 13,
+            fractal_dimension: 2.5,
+            cylinder_radius: POLY16_CYLINDER_RADIUS,
+            insertion_fraction: 0.50,
+            target_stress: 5.0e6,
+            max_speed: 2.0e-3,
+            servo_gain: 0.5,
+            local_damping: 0.7,
+            stress_tolerance: 0.02,
+            unbalanced_tolerance: 1.0e-2,
+            max_steps: 200_000,
+            settle_steps: 2_000,
+            seed: 16,
+        }
+    }
+
+    /// (diameter m, count) of each size class: d_k = d_max 2^(-k/3),
+    /// N_k = round(n_target 2^(D k/3) / sum_j 2^(D j/3)).
+    pub fn size_classes(&self) -> Vec<(f64, usize)> {
+        let w: Vec<f64> = (0..self.n_classes)
+            .map(|k| (self.fractal_dimension * k as f64 / 3.0).exp2())
+            .collect();
+        let total: f64 = w.iter().sum();
+        w.iter()
+            .enumerate()
+            .map(|(k, wk)| {
+                (
+                    self.d_max * (-(k as f64) / 3.0).exp2(),
+                    (self.n_target as f64 * wk / total).round() as usize,
+                )
+            })
+            .collect()
+    }
+}
+
+/// Random sequential insertion, largest grains first, of the grains of `spec` into a
+/// cylinder of radius `spec.cylinder_radius` and height H0 = V_s / (phi0 pi R^2) (V_s the
+/// solid volume, phi0 = `spec.insertion_fraction`): each grain takes the first uniformly
+/// drawn position (ChaCha8 seeded by `spec.seed`) that overlaps no grain placed before and
+/// no wall. Returns the packing (z_top = H0).
+pub fn insert_poly_grains(spec: &PolyPackingSpec) -> Result<Packing, String> {
+    use rand::{Rng, SeedableRng};
+    let classes = spec.size_classes();
+    let mut radii: Vec<f64> = Vec::new();
+    for &(d, n) in &classes {
+        radii.extend(std::iter::repeat_n(0.5 * d, n));
+    }
+    let vs: f64 = radii
+        .iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
+        .sum();
+    let rc = spec.cylinder_radius;
+    let h0 = vs / (spec.insertion_fraction * std::f64::consts::PI * rc * rc);
+    let r_max = radii.iter().copied().fold(0.0, f64::max);
+    if !(rc > r_max && h0 > 2.0 * r_max) {
+        return Err(format!(
+            "insertion: cylinder radius {rc} m and height {h0} m cannot hold a grain of radius {r_max} m"
+        ));
+    }
+    // Uniform grid of cells of edge h; each grain is listed in every cell its bounding box touches.
+    let r_min = radii.iter().copied().fold(f64::INFINITY, f64::min);
+    let h = 4.0 * r_min;
+    let lo = [-rc, -rc, 0.0];
+    let dims = [
+        (2.0 * rc / h).ceil() as usize + 1,
+        (2.0 * rc / h).ceil() as usize + 1,
+        (h0 / h).ceil() as usize + 1,
+    ];
+    let cell_of = |x: f64, a: usize| (((x - lo[a]) / h).floor().max(0.0) as usize).min(dims[a] - 1);
+    let mut cells: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
+    let mut spheres: Vec<[f64; 4]> = Vec::with_capacity(radii.len());
+    const MAX_TRIES: usize = 1_000_000;
+    for (n, &r) in radii.iter().enumerate() {
+        let mut placed = false;
+        for _ in 0..MAX_TRIES {
+            let lim = rc - r;
+            let x = lim * (2.0 * rng.gen::<f64>() - 1.0);
+            let y = lim * (2.0 * rng.gen::<f64>() - 1.0);
+            let z = r + (h0 - 2.0 * r) * rng.gen::<f64>();
+            if x * x + y * y > lim * lim {
+                continue;
+            }
+            let p = [x, y, z];
+            let (a, b) = (
+                [0, 1, 2].map(|k| cell_of(p[k] - r, k)),
+                [0, 1, 2].map(|k| cell_of(p[k] + r, k)),
+            );
+            let mut free = true;
+            'search: for cz in a[2]..=b[2] {
+                for cy in a[1]..=b[1] {
+                    for cx in a[0]..=b[0] {
+                        for &q in &cells[(cz * dims[1] + cy) * dims[0] + cx] {
+                            let s = spheres[q as usize];
+                            let d2 = (s[0] - x).powi(2) + (s[1] - y).powi(2) + (s[2] - z).powi(2);
+                            if d2 < (s[3] + r).powi(2) {
+                                free = false;
+                                break 'search;
+                            }
+                        }
+                    }
+                }
+            }
+            if !free {
+                continue;
+            }
+            for cz in a[2]..=b[2] {
+                for cy in a[1]..=b[1] {
+                    for cx in a[0]..=b[0] {
+                        cells[(cz * dims[1] + cy) * dims[0] + cx].push(n as u32);
+                    }
+                }
+            }
+            spheres.push([x, y, z, r]);
+            placed = true;
+            break;
+        }
+        if !placed {
+            return Err(format!(
+                "insertion: no room for grain {n} (radius {r} m) after {MAX_TRIES} tries at solid fraction {}",
+                spec.insertion_fraction
+            ));
+        }
+    }
+    Ok(Packing { spheres, z_top: h0 })
+}
+
+/// An oedometer of `pk` in a cylinder of radius `rc`: bottom plane z = 0 (wall 0), top platen
+/// at `pk.z_top` (wall 1, fixed), cylinder (wall 2), all frictionless.
+fn oedometer_world(
+    pk: &Packing,
+    rc: f64,
+    material: Material,
+    params: IntegrationParameters,
+) -> Result<World, String> {
+    let walls = vec![
+        Wall::plane([0.0; 3], [0.0, 0.0, 1.0]),
+        Wall::plane([0.0, 0.0, pk.z_top], [0.0, 0.0, -1.0]),
+        Wall::cylinder(0.0, 0.0, rc),
+    ];
+    let mut w = World::new(material, params, walls)?;
+    let ps: Vec<NewParticle> = pk
+        .spheres
+        .iter()
+        .map(|s| NewParticle::at_rest([s[0], s[1], s[2]], s[3]))
+        .collect();
+    w.add_particles(&ps);
+    w.sort_spatially();
+    w.compute_forces().map_err(|e| e.to_string())?;
+    Ok(w)
+}
+
+/// The packing as it is now in `world` (slot order), with the top platen height.
+fn packing_of(world: &World) -> Packing {
+    let p = &world.particles;
+    Packing {
+        spheres: (0..p.len())
+            .map(|k| {
+                let x = p.position[k];
+                [x[0], x[1], x[2], p.radius[k]]
+            })
+            .collect(),
+        z_top: world.walls[1].offset().abs(),
+    }
+}
+
+/// Builds a dense, stressed polydisperse packing:
+/// 1. [`insert_poly_grains`] into a tall cylinder;
+/// 2. with frictionless grains (G, nu, rho of [`Material::default`]), no gravity and Cundall
+///    local damping, the top platen is servo-controlled towards the target stress: every 5
+///    steps its speed is set to v = alpha A (sigma_target - sigma) / (5 dt sum kn), capped at
+///    `max_speed` smallest radii per step (A the platen area, sum kn the normal stiffness
+///    2 E* sqrt(r delta) of its contacts; v = cap while nothing touches it), until the stress
+///    is within `stress_tolerance` of the target and the unbalanced-force ratio below
+///    `unbalanced_tolerance` at three checks 500 steps apart;
+/// 3. friction 0.5, restitution 0.5 and gravity are restored, the platen is fixed and
+///    `settle_steps` steps are run without local damping.
+///
+/// `log` receives progress lines. Deterministic for a given spec (any thread count).
+pub fn make_poly_packing(
+    spec: &PolyPackingSpec,
+    mut log: impl FnMut(&str),
+) -> Result<Packing, String> {
+    let loose = insert_poly_grains(spec)?;
+    log(&format!(
+        "inserted {} grains in a cylinder R = {} m, H0 = {:.4e} m",
+        loose.spheres.len(),
+        spec.cylinder_radius,
+        loose.z_top
+    ));
+    let material = Material {
+        friction: 0.0,
+        ..Material::default()
+    };
+    let params = IntegrationParameters {
+        local_damping: spec.local_damping,
+        ..IntegrationParameters::default()
+    };
+    let mut w = oedometer_world(&loose, spec.cylinder_radius, material, params)?;
+    let r_min = w.particles.min_radius();
+    let dt = w.dt;
+    let v_max = spec.max_speed * r_min / dt;
+    let target = spec.target_stress;
+    let area = std::f64::consts::PI * spec.cylinder_radius.powi(2);
+    let e_star = w.law.e_star;
+    // Servo update interval, steps; the unbalanced force is checked every CHECK steps.
+    const CHUNK: u64 = 5;
+    const CHECK: u64 = 500;
+    let mut calm = 0;
+    let mut steps = 0u64;
+    loop {
+        let sigma = platen_stress(&w);
+        let h = w.walls[1].offset().abs();
+        // Normal stiffness of the platen contacts, sum of kn = 2 E* sqrt(r delta), N/m.
+        let k_sum: f64 = (0..w.particles.len())
+            .filter_map(|i| {
+                let r = w.particles.radius[i];
+                w.walls[1]
+                    .contact(w.particles.position[i], r)
+                    .map(|c| 2.0 * e_star * (r * c.overlap).sqrt())
+            })
+            .sum();
+        let v = if k_sum > 0.0 {
+            (spec.servo_gain * area * (target - sigma) / (k_sum * dt * CHUNK as f64))
+                .clamp(-v_max, v_max)
+        } else {
+            v_max
+        };
+        w.walls[1].velocity = [0.0, 0.0, -v];
+        if steps.is_multiple_of(CHECK) {
+            let e = 1.0 - sigma / target;
+            let ufr = w.unbalanced_force_ratio();
+            if steps.is_multiple_of(20 * CHECK) {
+                log(&format!(
+                    "step {steps}: stress {sigma:.4e} Pa, H = {h:.5e} m, unbalanced {ufr:.2e}, contacts/particle {:.2}",
+                    w.mean_contacts()
+                ));
+            }
+            if e.abs() < spec.stress_tolerance && ufr < spec.unbalanced_tolerance {
+                calm += 1;
+                if calm >= 3 {
+                    break;
+                }
+            } else {
+                calm = 0;
+            }
+        }
+        if steps >= spec.max_steps {
+            return Err(format!(
+                "packing: not static after {steps} steps (stress {sigma:.3e} Pa, target {target:.3e})"
+            ));
+        }
+        w.run(CHUNK).map_err(|e| e.to_string())?;
+        steps += CHUNK;
+    }
+    let pressed = packing_of(&w);
+    log(&format!(
+        "step {steps}: pressed to {:.4e} Pa, H = {:.5e} m, solid fraction {:.4}",
+        platen_stress(&w),
+        pressed.z_top,
+        w.particles.solid_volume()
+            / (std::f64::consts::PI * spec.cylinder_radius.powi(2) * pressed.z_top)
+    ));
+    let mut w = oedometer_world(
+        &pressed,
+        spec.cylinder_radius,
+        benchmark_material(),
+        benchmark_params(),
+    )?;
+    w.run(spec.settle_steps).map_err(|e| e.to_string())?;
+    log(&format!(
+        "settled {} steps with friction: stress {:.4e} Pa, contacts/particle {:.2}",
+        spec.settle_steps,
+        platen_stress(&w),
+        w.mean_contacts()
+    ));
+    Ok(packing_of(&w))
+}
+
+/// The grain material of the benchmark scenes: [`Material::default`] (G = 28 GPa, nu = 0.25,
+/// rho = 2650 kg/m3, friction 0.5) with restitution 0.5.
+pub fn benchmark_material() -> Material {
+    Material {
+        restitution: Some(0.5),
+        ..Material::default()
+    }
+}
+
+/// Integration parameters of the benchmark scenes: automatic dt = 0.2 × Rayleigh step of the
+/// smallest grain, gravity -9.81 m/s2 along z, no local damping.
+pub fn benchmark_params() -> IntegrationParameters {
+    IntegrationParameters {
+        gravity: Some([0.0, 0.0, -9.81]),
+        ..IntegrationParameters::default()
+    }
+}
+
+/// The polydisperse benchmark oedometer (scene c of `docs/benchmark.md`): the packing
+/// `data/packings/poly16` (about 20 000 grains, d = 2 mm × 2^(-k/3), k = 0..12, fractal
+/// counts D = 2.5) in a frictionless cylinder of radius [`POLY16_CYLINDER_RADIUS`], fixed
+/// bottom plane, top platen moving down at an axial strain rate of 1 /s (v = z_top × 1 /s);
+/// the material and integration of [`peer_oedometer`]: dt = 0.2 × Rayleigh step of the
+/// smallest grain (0.125 mm).
+pub fn poly_oedometer() -> Result<World, String> {
+    let pk = read_packing(&packing_dir(), "poly16")?;
+    let mut w = oedometer_world(
+        &pk,
+        POLY16_CYLINDER_RADIUS,
+        benchmark_material(),
+        benchmark_params(),
+    )?;
+    w.walls[1].velocity = [0.0, 0.0, -pk.z_top];
     Ok(w)
 }
