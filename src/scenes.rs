@@ -213,7 +213,7 @@ impl PolyPackingSpec {
             local_damping: 0.7,
             stress_tolerance: 0.02,
             unbalanced_tolerance: 1.0e-2,
-            max_steps: 200_000,
+            max_steps: 300_000,
             settle_steps: 2_000,
             seed: 16,
         }
