@@ -136,6 +136,10 @@ pub struct BenchResult {
     /// Mean contacts per particle, (2 touching pairs + wall contacts) / N, averaged over the
     /// timed phase.
     pub mean_contacts: f64,
+    /// CPU seconds (user + system, all threads of the process) used during the timed steps,
+    /// from `/proc/self/stat` (Linux; `null` elsewhere). On a quiet machine it is close to
+    /// threads × wall_s; less means other processes took the cores.
+    pub cpu_s: Option<f64>,
     /// Mean number of listed (Verlet) pairs over the timed phase.
     pub listed_pairs: f64,
     /// Neighbour-list rebuilds during the timed phase.
@@ -196,6 +200,19 @@ pub fn size_ratio(world: &World) -> f64 {
     world.particles.max_radius() / world.particles.min_radius()
 }
 
+/// CPU time (user + system) of the whole process so far, s: fields 14 and 15 of
+/// `/proc/self/stat`, in clock ticks of 1/100 s (Linux's USER_HZ). `None` where unavailable.
+pub fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) is parenthesised and may hold spaces: split after it.
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // rest starts at field 3, so fields 14 and 15 are at indices 11 and 12.
+    let ut: f64 = f.get(11)?.parse().ok()?;
+    let st: f64 = f.get(12)?.parse().ok()?;
+    Some((ut + st) / 100.0)
+}
+
 fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -226,14 +243,20 @@ pub fn time_scene(
     let rebuilds0 = world.counters.rebuilds;
     let (mut contacts, mut listed, mut touching_ends) = (0.0f64, 0.0f64, 0.0f64);
     let mut wall = Duration::ZERO;
+    let mut cpu = Some(0.0);
     let n = world.particles.len();
     pool.install(|| -> Result<(), StepError> {
         let mut done = 0;
         for c in 0..chunks {
             let m = (steps * (c + 1)) / chunks - done;
+            let c0 = process_cpu_seconds();
             let t0 = Instant::now();
             world.run(m)?;
             wall += t0.elapsed();
+            cpu = match (cpu, c0, process_cpu_seconds()) {
+                (Some(c), Some(a), Some(b)) => Some(c + (b - a)),
+                _ => None,
+            };
             done += m;
             let pairs = world.pairs.n_touching();
             let wallc: usize = world.walls.iter().map(|w| w.n_contacts).sum();
@@ -259,6 +282,7 @@ pub fn time_scene(
         particle_steps_per_s: n as f64 * steps as f64 / wall_s,
         contacts_per_s: contacts / k * steps as f64 / wall_s,
         mean_contacts: touching_ends / k / n as f64,
+        cpu_s: cpu,
         listed_pairs: listed / k,
         rebuilds: world.counters.rebuilds - rebuilds0,
         start_stress_pa: start_stress,
@@ -408,13 +432,14 @@ pub fn run_bench(
 /// Header of the aligned table printed by `dembreak bench` (see [`table_row`]).
 pub fn table_header() -> String {
     format!(
-        "{:<5} {:>6} {:>6} {:>4} {:>7} {:>9} {:>12} {:>11} {:>9} {:>9} {:>8}",
+        "{:<5} {:>6} {:>6} {:>4} {:>7} {:>9} {:>6} {:>12} {:>11} {:>9} {:>9} {:>8}",
         "scene",
         "N",
         "dmax/d",
         "thr",
         "steps",
         "wall s",
+        "cpu %",
         "p-steps/s",
         "contacts/s",
         "cont/part",
@@ -423,16 +448,21 @@ pub fn table_header() -> String {
     )
 }
 
-/// One aligned table row.
+/// One aligned table row (`cpu %` = cpu_s / (threads × wall_s): the share of its cores the
+/// run actually got).
 pub fn table_row(r: &BenchResult) -> String {
     format!(
-        "{:<5} {:>6} {:>6.1} {:>4} {:>7} {:>9.3} {:>12.3e} {:>11.3e} {:>9.2} {:>9.3} {:>8}",
+        "{:<5} {:>6} {:>6.1} {:>4} {:>7} {:>9.3} {:>6} {:>12.3e} {:>11.3e} {:>9.2} {:>9.3} {:>8}",
         r.scene,
         r.particles,
         r.size_ratio,
         r.threads,
         r.steps,
         r.wall_s,
+        r.cpu_s.map_or("-".to_string(), |c| format!(
+            "{:.0}",
+            100.0 * c / (r.wall_s * r.threads as f64)
+        )),
         r.particle_steps_per_s,
         r.contacts_per_s,
         r.mean_contacts,
