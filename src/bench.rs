@@ -140,6 +140,9 @@ pub struct BenchResult {
     /// from `/proc/self/stat` (Linux; `null` elsewhere). On a quiet machine it is close to
     /// threads × wall_s; less means other processes took the cores.
     pub cpu_s: Option<f64>,
+    /// N × steps / cpu_s: throughput per CPU second, a fairer figure than
+    /// `particle_steps_per_s` when the machine is shared (`null` without `cpu_s`).
+    pub particle_steps_per_cpu_s: Option<f64>,
     /// Mean number of listed (Verlet) pairs over the timed phase.
     pub listed_pairs: f64,
     /// Neighbour-list rebuilds during the timed phase.
@@ -283,6 +286,7 @@ pub fn time_scene(
         contacts_per_s: contacts / k * steps as f64 / wall_s,
         mean_contacts: touching_ends / k / n as f64,
         cpu_s: cpu,
+        particle_steps_per_cpu_s: cpu.map(|c| n as f64 * steps as f64 / c),
         listed_pairs: listed / k,
         rebuilds: world.counters.rebuilds - rebuilds0,
         start_stress_pa: start_stress,
@@ -432,7 +436,7 @@ pub fn run_bench(
 /// Header of the aligned table printed by `dembreak bench` (see [`table_row`]).
 pub fn table_header() -> String {
     format!(
-        "{:<5} {:>6} {:>6} {:>4} {:>7} {:>9} {:>6} {:>12} {:>11} {:>9} {:>9} {:>8}",
+        "{:<5} {:>6} {:>6} {:>4} {:>7} {:>9} {:>6} {:>12} {:>13} {:>11} {:>9} {:>9} {:>8}",
         "scene",
         "N",
         "dmax/d",
@@ -441,6 +445,7 @@ pub fn table_header() -> String {
         "wall s",
         "cpu %",
         "p-steps/s",
+        "p-steps/cpu-s",
         "contacts/s",
         "cont/part",
         "end MPa",
@@ -452,7 +457,7 @@ pub fn table_header() -> String {
 /// run actually got).
 pub fn table_row(r: &BenchResult) -> String {
     format!(
-        "{:<5} {:>6} {:>6.1} {:>4} {:>7} {:>9.3} {:>6} {:>12.3e} {:>11.3e} {:>9.2} {:>9.3} {:>8}",
+        "{:<5} {:>6} {:>6.1} {:>4} {:>7} {:>9.3} {:>6} {:>12.3e} {:>13} {:>11.3e} {:>9.2} {:>9.3} {:>8}",
         r.scene,
         r.particles,
         r.size_ratio,
@@ -464,6 +469,8 @@ pub fn table_row(r: &BenchResult) -> String {
             100.0 * c / (r.wall_s * r.threads as f64)
         )),
         r.particle_steps_per_s,
+        r.particle_steps_per_cpu_s
+            .map_or("-".to_string(), |c| format!("{c:.3e}")),
         r.contacts_per_s,
         r.mean_contacts,
         r.end_stress_pa / 1e6,
