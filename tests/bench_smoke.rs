@@ -132,3 +132,32 @@ fn poly_insertion_follows_the_fractal_recipe_without_overlaps() {
         pk.spheres
     );
 }
+
+#[test]
+fn poly_scene_lists_every_pair_within_the_skin() {
+    // The 16:1 size range goes through every level of the hierarchical grid: its Verlet list
+    // must equal the brute-force list of pairs closer than r_i + r_j + skin.
+    let w = Scene::Poly16.build().unwrap();
+    let (pos, rad, skin) = (&w.particles.position, &w.particles.radius, w.skin());
+    assert!(skin > 0.0);
+    let mut brute = Vec::new();
+    for i in 0..pos.len() {
+        for j in i + 1..pos.len() {
+            let d2 = (0..3).map(|a| (pos[i][a] - pos[j][a]).powi(2)).sum::<f64>();
+            let lim = rad[i] + rad[j] + skin;
+            if d2 < lim * lim {
+                brute.push(((i as u64) << 32) | j as u64);
+            }
+        }
+    }
+    // Pairs within 1e-12 relative of the cut-off may fall either way (sqrt vs squared test).
+    let listed: std::collections::BTreeSet<u64> = w.pairs.keys.iter().copied().collect();
+    let missing = brute.iter().filter(|k| !listed.contains(k)).count();
+    assert_eq!(missing, 0, "{missing} pairs within the skin not listed");
+    assert!(
+        w.pairs.len() <= brute.len() + 10,
+        "{} listed vs {}",
+        w.pairs.len(),
+        brute.len()
+    );
+}
