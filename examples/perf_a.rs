@@ -5,7 +5,7 @@
 //!     callgrind_annotate callgrind.out.<pid>
 //!
 //! Builds `scenes::peer_oedometer(857)` (or 20000 with argument `b`), warms it up for 2 000
-//! steps, then runs 3 000 steps (arguments: scene, warm-up steps, measured steps). Prints a
+//! steps, then runs 3 000 steps on one thread (arguments: scene, warm-up steps, measured steps, threads). Prints a
 //! fingerprint of the final state (platen force, sum of positions, touching pairs) so that
 //! two builds can be compared.
 
@@ -19,8 +19,9 @@ fn main() {
     };
     let warm: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(2000);
     let steps: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(3000);
+    let threads: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1);
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
+        .num_threads(threads)
         .build()
         .unwrap();
     let mut w = scenes::peer_oedometer(n).unwrap();
@@ -28,7 +29,12 @@ fn main() {
     let t = std::time::Instant::now();
     pool.install(|| w.run(steps)).unwrap();
     let s = t.elapsed().as_secs_f64();
-    let sx: f64 = w.particles.position.iter().map(|x| x[0] + x[1] + x[2]).sum();
+    let sx: f64 = w
+        .particles
+        .position
+        .iter()
+        .map(|x| x[0] + x[1] + x[2])
+        .sum();
     // Bitwise fingerprint of positions, velocities and forces (FNV-1a over the f64 bits).
     let mut hash = 0xcbf2_9ce4_8422_2325u64;
     let p = &w.particles;

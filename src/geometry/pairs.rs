@@ -4,21 +4,36 @@
 use crate::math::Vec3;
 
 /// Result of the force evaluation of one listed pair (all zero when the spheres do not touch).
+///
+/// One cache line (64 bytes): the lever arms are not stored, they follow from the overlap,
+/// arm = r - delta/2 for either sphere ([`PairForce::arm`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(64))]
 pub struct PairForce {
     /// Total contact force on the first sphere `i`, N (the second gets its opposite).
     pub force: Vec3,
     /// n × Ft_i, N (n the unit normal from i to j, Ft_i the tangential force on i): the torque
-    /// on i is `arm_i` times it and the torque on j is `arm_j` times it.
+    /// on i is `arm(r_i)` times it and the torque on j is `arm(r_j)` times it.
     pub torque_dir: Vec3,
-    /// Distance from the centre of i to the contact point, r_i - delta/2, m.
-    pub arm_i: f64,
-    /// Distance from the centre of j to the contact point, r_j - delta/2, m.
-    pub arm_j: f64,
     /// Magnitude of the normal force (elastic plus damping, >= 0), N.
     pub normal_force: f64,
     /// Overlap delta, m (0 when not touching).
     pub overlap: f64,
+}
+
+impl PairForce {
+    /// True when the spheres touched in this evaluation (delta > 0).
+    #[inline(always)]
+    pub fn is_touching(&self) -> bool {
+        self.overlap > 0.0
+    }
+
+    /// Distance from the centre of a member of radius `r` (m) to the contact point,
+    /// r - delta/2, m (the same arithmetic as the force evaluation).
+    #[inline(always)]
+    pub fn arm(&self, r: f64) -> f64 {
+        r - 0.5 * self.overlap
+    }
 }
 
 /// The listed pairs, sorted by (i, j) with i < j, in the current particle slots.
@@ -64,7 +79,7 @@ impl PairList {
 
     /// Number of pairs in contact in the last force evaluation.
     pub fn n_touching(&self) -> usize {
-        self.out.iter().filter(|o| o.overlap > 0.0).count()
+        self.out.iter().filter(|o| o.is_touching()).count()
     }
 
     /// Replaces the list by `new_keys` (sorted), carrying the shear history of pairs present in

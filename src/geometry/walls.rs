@@ -167,6 +167,59 @@ impl Wall {
         }
     }
 
+    /// False only when a sphere (centre `x`, radius `r`, m) is certainly farther than `margin`
+    /// (m) from touching the wall: the signed distance of the centre to the surface is at least
+    /// r + margin. A sphere that may not touch now cannot touch after it and the wall have moved
+    /// by less than `margin` together. Non-finite centres may touch (their contact is then
+    /// decided by [`Wall::contact`]).
+    #[inline]
+    pub fn may_touch(&self, x: Vec3, r: f64, margin: f64) -> bool {
+        match self.shape {
+            WallShape::Plane { point, normal } => {
+                !(math::dot(math::sub(x, point), normal) >= r + margin)
+            }
+            WallShape::CylinderInside {
+                center_x,
+                center_y,
+                radius,
+            } => {
+                let dx = x[0] - center_x;
+                let dy = x[1] - center_y;
+                let lim = radius - r - margin;
+                !(lim > 0.0 && dx * dx + dy * dy <= lim * lim)
+            }
+        }
+    }
+
+    /// An upper bound on how far any point of the wall surface has moved since the wall had
+    /// shape `reference`, measured along the surface normal, m: for a plane of unchanged normal
+    /// |(point - point_ref) · n|, for a cylinder |centre - centre_ref| + |R - R_ref|; infinite
+    /// when the plane turned or the kind of wall changed.
+    pub fn shift_from(&self, reference: &WallShape) -> f64 {
+        match (self.shape, *reference) {
+            (
+                WallShape::Plane { point, normal },
+                WallShape::Plane {
+                    point: p0,
+                    normal: n0,
+                },
+            ) if normal == n0 => math::dot(math::sub(point, p0), normal).abs(),
+            (
+                WallShape::CylinderInside {
+                    center_x,
+                    center_y,
+                    radius,
+                },
+                WallShape::CylinderInside {
+                    center_x: cx0,
+                    center_y: cy0,
+                    radius: r0,
+                },
+            ) => (center_x - cx0).hypot(center_y - cy0) + (radius - r0).abs(),
+            _ => f64::INFINITY,
+        }
+    }
+
     /// Moves the wall by `velocity * dt` (planes; a cylinder does not move).
     pub fn advance(&mut self, dt: f64) {
         if let WallShape::Plane { point, .. } = &mut self.shape {

@@ -58,16 +58,17 @@ impl World {
                     for &e in &pairs.incidence[a..b] {
                         let k = (e >> 1) as usize;
                         let o = &pairs.out[k];
-                        if o.overlap <= 0.0 {
+                        if !o.is_touching() {
                             continue;
                         }
                         let (pi, pj) = (pairs.i(k), pairs.j(k));
                         let d = sub(p.position[pj], p.position[pi]);
                         let nrm = scale(d, 1.0 / norm(d));
                         if e & 1 == 0 {
-                            add_contact(scale(nrm, o.arm_i), o.force, o.normal_force);
+                            add_contact(scale(nrm, o.arm(p.radius[pi])), o.force, o.normal_force);
                         } else {
-                            add_contact(scale(nrm, -o.arm_j), scale(o.force, -1.0), o.normal_force);
+                            let f = scale(o.force, -1.0);
+                            add_contact(scale(nrm, -o.arm(p.radius[pj])), f, o.normal_force);
                         }
                     }
                 }

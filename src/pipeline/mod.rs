@@ -2,6 +2,7 @@
 //! the per-particle loads (stress tensors, contact counts) the breakage model reads.
 
 pub mod error;
+mod force_pass;
 pub mod loads;
 pub mod state;
 pub mod world;

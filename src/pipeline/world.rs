@@ -5,51 +5,51 @@
 //! 2. walls move by their velocity;
 //! 3. the neighbour list is rebuilt if any particle moved more than skin/2 since the last
 //!    build (or the particle set changed);
-//! 4. pair forces (Hertz–Mindlin), one result per listed pair, in parallel;
-//! 5. gather, per particle in parallel: pair forces through the incidence lists, wall
-//!    contacts, gravity, local damping, then the second half kick.
+//! 4. pair forces (Hertz–Mindlin), added to both particles of each listed pair as it is
+//!    evaluated, pairs in ascending order (see [`super::force_pass`] for the parallel split);
+//! 5. per particle in parallel: wall contacts, gravity, local damping, then the second half
+//!    kick.
 //!
-//! Parallel loops run over fixed-size chunks and every sum is taken in a fixed order
-//! (per particle: its pairs in ascending order; walls: chunk partial sums in chunk order), so
-//! results are bitwise identical for any number of threads.
+//! Every sum is taken in a fixed order (per particle: its pairs in ascending order, then the
+//! walls in order; wall loads: fixed-chunk partial sums in chunk order), so results are
+//! bitwise identical for any number of threads.
 //!
 //! Features a scene does not use are compiled out of the hot loops: the pair and gather
 //! kernels are monomorphised on friction, viscous damping, local damping and gravity.
 
 use super::error::StepError;
+use super::force_pass::{sign, Acc, Body, Segments};
 use crate::counters::Counters;
 use crate::dynamics::contact_law::ContactLaw;
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::{IntegrationParameters, Material, ParticleSet};
-use crate::geometry::pairs::PairForce;
-use crate::geometry::{HierarchicalGrid, PairList, Wall};
+use crate::geometry::{HierarchicalGrid, PairList, Wall, WallShape};
 use crate::math::*;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Particles per parallel task in the integration and gather passes.
 pub(crate) const PARTICLE_CHUNK: usize = 256;
-/// Pairs per chunk in the pair-force pass.
-const PAIR_CHUNK: usize = 1024;
-/// Fewest chunks a parallel task takes (small scenes run on one thread, without
+/// Fewest particle chunks a parallel task takes (small scenes run on one thread, without
 /// synchronisation; the split never changes results, only who computes them).
-const MIN_CHUNKS_PER_TASK: usize = 4;
+pub(super) const MIN_CHUNKS_PER_TASK: usize = 4;
 
-/// Per-chunk partial results of the gather pass.
+/// Per-chunk partial wall loads of the force pass.
 #[derive(Clone, Copy, Debug, Default)]
-struct WallAcc {
-    force: Vec3,
-    moment: Vec3,
-    contacts: usize,
-    stiffness: f64,
+pub(super) struct WallAcc {
+    pub force: Vec3,
+    pub moment: Vec3,
+    pub contacts: usize,
+    pub stiffness: f64,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
-struct ChunkFlag {
-    /// Lowest slot with a problem in the chunk, and the problem (0 none, 1 non-finite, 2 escape).
-    slot: usize,
-    kind: u8,
-    wall: usize,
+pub(super) struct ChunkFlag {
+    /// Lowest slot with a problem in the chunk, and the problem (0 none, 1 non-finite, 2 escape;
+    /// at one slot an escape is reported before a non-finite value).
+    pub slot: usize,
+    pub kind: u8,
+    pub wall: usize,
 }
 
 /// A pair of sibling fragments whose artificial initial overlap is being released.
@@ -75,7 +75,7 @@ pub struct SiblingRelease {
     /// Current allowance, m.
     pub allowance: f64,
     #[serde(skip, default = "unresolved")]
-    pair: usize,
+    pub(super) pair: usize,
 }
 
 fn unresolved() -> usize {
@@ -126,15 +126,30 @@ pub struct World {
     pub counters: Counters,
     /// Sibling pairs whose initial overlap is being released.
     pub release: Vec<SiblingRelease>,
-    release_dirty: bool,
+    pub(super) release_dirty: bool,
+    /// (pair, allowance) of the released sibling pairs in this force evaluation, by pair.
+    pub(super) release_pairs: Vec<(usize, f64)>,
     grid: HierarchicalGrid,
     skin: f64,
     ref_pos: Vec<Vec3>,
+    /// Wall shapes at the last neighbour-list build.
+    wall_ref: Vec<WallShape>,
+    /// Particles that may touch each wall before the next rebuild, per chunk and wall:
+    /// `wall_cand[wall_cand_start[c * n_walls + w]..wall_cand_start[c * n_walls + w + 1]]`.
+    pub(super) wall_cand: Vec<u32>,
+    pub(super) wall_cand_start: Vec<u32>,
+    /// Counts neighbour-list builds (keys the parallel split of the pair pass).
+    pub(super) list_version: u64,
+    pub(super) segments: Segments,
+    /// Packed copy of the particle fields the force pass reads, loaded by the first half kick.
+    pub(super) bodies: Vec<Body>,
+    /// Pair force and torque sums of each particle (cleared by the first half kick).
+    pub(super) acc: Vec<Acc>,
     needs_rebuild: bool,
     max_disp2: f64,
     key_scratch: Vec<u64>,
-    wall_acc: Vec<WallAcc>,
-    flags: Vec<ChunkFlag>,
+    pub(super) wall_acc: Vec<WallAcc>,
+    pub(super) flags: Vec<ChunkFlag>,
     disp_partial: Vec<f64>,
 }
 
@@ -172,9 +187,17 @@ impl World {
             counters: Counters::default(),
             release: Vec::new(),
             release_dirty: true,
+            release_pairs: Vec::new(),
             grid: HierarchicalGrid::default(),
             skin: 0.0,
             ref_pos: Vec::new(),
+            wall_ref: Vec::new(),
+            wall_cand: Vec::new(),
+            wall_cand_start: Vec::new(),
+            list_version: 0,
+            segments: Segments::default(),
+            bodies: Vec::new(),
+            acc: Vec::new(),
             needs_rebuild: true,
             max_disp2: 0.0,
             key_scratch: Vec::new(),
@@ -191,7 +214,7 @@ impl World {
         self.law.friction > 0.0 || self.walls.iter().any(|w| w.friction > 0.0)
     }
 
-    fn wall_stride(&self) -> usize {
+    pub(super) fn wall_stride(&self) -> usize {
         self.walls
             .iter()
             .filter(|w| w.friction > 0.0)
@@ -315,6 +338,8 @@ impl World {
         self.pairs.replace(&mut self.key_scratch, n, keep);
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(&self.particles.position);
+        self.list_wall_candidates();
+        self.list_version += 1;
         self.needs_rebuild = false;
         self.release_dirty = true;
         self.max_disp2 = 0.0;
@@ -325,14 +350,68 @@ impl World {
         }
     }
 
+    /// Lists, per chunk of particles and wall, the particles that may touch the wall before
+    /// the next rebuild: those within the skin of it now ([`Wall::may_touch`]). The others
+    /// cannot touch it while they and the wall each move less than skin/2, which the rebuild
+    /// criterion ensures; their sphere–wall history is cleared (they do not touch now).
+    fn list_wall_candidates(&mut self) {
+        let n = self.particles.len();
+        let n_walls = self.walls.len();
+        let stride = self.wall_stride();
+        let has_shear = self.wall_shear.len() == n * stride;
+        let (pos, radius) = (&self.particles.position, &self.particles.radius);
+        self.wall_cand.clear();
+        self.wall_cand_start.clear();
+        self.wall_cand_start.push(0);
+        for c in 0..n.div_ceil(PARTICLE_CHUNK) {
+            let slots = c * PARTICLE_CHUNK..((c + 1) * PARTICLE_CHUNK).min(n);
+            let mut fq = 0;
+            for wall in &self.walls {
+                for i in slots.clone() {
+                    if wall.may_touch(pos[i], radius[i], self.skin) {
+                        self.wall_cand.push(i as u32);
+                    } else if wall.friction > 0.0 && has_shear {
+                        self.wall_shear[i * stride + fq] = [0.0; 3];
+                    }
+                }
+                if wall.friction > 0.0 {
+                    fq += 1;
+                }
+                self.wall_cand_start.push(self.wall_cand.len() as u32);
+            }
+        }
+        debug_assert_eq!(
+            self.wall_cand_start.len(),
+            n.div_ceil(PARTICLE_CHUNK) * n_walls + 1
+        );
+        self.wall_ref.clear();
+        self.wall_ref.extend(self.walls.iter().map(|w| w.shape));
+    }
+
+    /// True when the neighbour list (pairs and wall candidates) must be rebuilt before the
+    /// next force evaluation: the particle set changed, a particle moved more than skin/2
+    /// since the last build, or a wall moved more than skin/2 (or was added or replaced).
+    fn list_is_stale(&self) -> bool {
+        let half_skin = 0.5 * self.skin;
+        self.needs_rebuild
+            || self.max_disp2 > half_skin * half_skin
+            || self.pairs.incidence_start.len() != self.particles.len() + 1
+            || self.walls.len() != self.wall_ref.len()
+            || self
+                .walls
+                .iter()
+                .zip(&self.wall_ref)
+                .any(|(w, r)| !(w.shift_from(r) <= half_skin))
+    }
+
     /// Evaluates forces at the current positions without moving anything (used after
     /// building a scene so the first step starts from consistent forces).
     pub fn compute_forces(&mut self) -> Result<(), StepError> {
-        if self.needs_rebuild || self.pairs.incidence_start.len() != self.particles.len() + 1 {
+        if self.list_is_stale() {
             self.rebuild_neighbours();
         }
-        self.pair_pass();
-        self.gather_pass(0.0)
+        self.load_bodies();
+        self.force_pass(0.0)
     }
 
     /// Advances the world by one time step of [`World::dt`] seconds.
@@ -348,25 +427,10 @@ impl World {
             self.counters.integrate.total += t0.elapsed();
             self.counters.integrate.calls += 1;
         }
-        let half_skin = 0.5 * self.skin;
-        if self.needs_rebuild
-            || self.max_disp2 > half_skin * half_skin
-            || self.pairs.incidence_start.len() != self.particles.len() + 1
-        {
+        if self.list_is_stale() {
             self.rebuild_neighbours();
         }
-        let t1 = self.counters.enabled.then(std::time::Instant::now);
-        self.pair_pass();
-        if let Some(t1) = t1 {
-            self.counters.pair_forces.total += t1.elapsed();
-            self.counters.pair_forces.calls += 1;
-        }
-        let t2 = self.counters.enabled.then(std::time::Instant::now);
-        let r = self.gather_pass(dt);
-        if let Some(t2) = t2 {
-            self.counters.gather.total += t2.elapsed();
-            self.counters.gather.calls += 1;
-        }
+        let r = self.force_pass(dt);
         self.time += dt;
         self.steps += 1;
         r
@@ -425,375 +489,87 @@ impl World {
         })
     }
 
+    /// First half kick and drift: v += dt/2 F/m, w += dt/2 T/I, x += dt v. The positions go
+    /// to the particle set; the mid-step velocities and spins only to the packed copy the
+    /// force pass reads ([`Body`]), whose second half kick writes the particle set's. Also
+    /// clears the pair-force accumulators and tracks the largest displacement since the last
+    /// neighbour-list build.
+    // Not inlined: one call per step, and profiles show the stage by name.
+    #[inline(never)]
     fn kick_drift(&mut self, dt: f64) {
         let p = &mut self.particles;
         let n = p.len();
         let n_chunks = n.div_ceil(PARTICLE_CHUNK);
         self.disp_partial.clear();
         self.disp_partial.resize(n_chunks, 0.0);
+        self.bodies.resize(n, Body::default());
+        self.acc.resize(n, Acc::default());
         let h = 0.5 * dt;
         let ref_pos = &self.ref_pos;
         let has_ref = ref_pos.len() == n;
+        let (radius, inv_mass, inv_inertia, force, torque) =
+            (&p.radius, &p.inv_mass, &p.inv_inertia, &p.force, &p.torque);
+        let (velocity, omega) = (&p.velocity, &p.omega);
         p.position
             .par_chunks_mut(PARTICLE_CHUNK)
-            .zip(p.velocity.par_chunks_mut(PARTICLE_CHUNK))
-            .zip(p.omega.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(self.bodies.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(self.acc.par_chunks_mut(PARTICLE_CHUNK))
             .zip(self.disp_partial.par_iter_mut())
             .with_min_len(MIN_CHUNKS_PER_TASK)
             .enumerate()
-            .for_each(|(c, (((xs, vs), ws), dmax))| {
+            .for_each(|(c, (((xs, bs), accs), dmax))| {
                 let base = c * PARTICLE_CHUNK;
-                let mut m = 0.0f64;
-                for k in 0..xs.len() {
-                    let g = base + k;
-                    let im = p.inv_mass[g];
-                    let ii = p.inv_inertia[g];
-                    let v = axpy(vs[k], h * im, p.force[g]);
-                    vs[k] = v;
-                    ws[k] = axpy(ws[k], h * ii, p.torque[g]);
+                let m = xs.len();
+                let range = base..base + m;
+                let (radius, inv_mass, inv_inertia) = (
+                    &radius[range.clone()],
+                    &inv_mass[range.clone()],
+                    &inv_inertia[range.clone()],
+                );
+                let (force, torque) = (&force[range.clone()], &torque[range.clone()]);
+                let (vs, ws) = (&velocity[range.clone()], &omega[range]);
+                let (bs, accs) = (&mut bs[..m], &mut accs[..m]);
+                let mut dm = 0.0f64;
+                for k in 0..m {
+                    let im = inv_mass[k];
+                    let v = axpy(vs[k], h * im, force[k]);
+                    let w = axpy(ws[k], h * inv_inertia[k], torque[k]);
                     let x = axpy(xs[k], dt, v);
                     xs[k] = x;
+                    bs[k] = Body {
+                        x,
+                        r: radius[k],
+                        v,
+                        inv_m: im,
+                        w,
+                        _pad: 0.0,
+                    };
+                    accs[k] = Acc::default();
                     if has_ref {
-                        m = m.max(norm2(sub(x, ref_pos[g])));
+                        dm = dm.max(norm2(sub(x, ref_pos[base + k])));
                     }
                 }
-                *dmax = m;
+                *dmax = dm;
             });
         let m = self.disp_partial.iter().copied().fold(0.0, f64::max);
         self.max_disp2 = if has_ref { m } else { f64::INFINITY };
     }
 
-    fn pair_pass(&mut self) {
-        let fr = self.has_friction();
-        let visc = self.law.damping_c > 0.0;
-        match (fr, visc) {
-            (false, false) => self.pair_pass_impl::<false, false>(),
-            (false, true) => self.pair_pass_impl::<false, true>(),
-            (true, false) => self.pair_pass_impl::<true, false>(),
-            (true, true) => self.pair_pass_impl::<true, true>(),
-        }
-        if !self.release.is_empty() {
-            if visc {
-                self.apply_release::<true>();
-            } else {
-                self.apply_release::<false>();
-            }
-        }
-    }
-
-    /// Finds the pair index of every sibling release (after a neighbour-list rebuild).
-    fn resolve_release(&mut self) {
+    /// Loads the packed particle copy and clears the accumulators as [`World::kick_drift`]
+    /// does, without moving anything (for [`World::compute_forces`]).
+    fn load_bodies(&mut self) {
         let p = &self.particles;
-        let mut slot_of = vec![u32::MAX; p.next_id as usize];
-        for (k, &id) in p.id.iter().enumerate() {
-            slot_of[id as usize] = k as u32;
-        }
-        for r in &mut self.release {
-            let a = slot_of.get(r.id_a as usize).copied().unwrap_or(u32::MAX);
-            let b = slot_of.get(r.id_b as usize).copied().unwrap_or(u32::MAX);
-            r.pair = usize::MAX;
-            if a != u32::MAX && b != u32::MAX {
-                let (i, j) = if a < b { (a, b) } else { (b, a) };
-                let key = ((i as u64) << 32) | j as u64;
-                if let Ok(k) = self.pairs.keys.binary_search(&key) {
-                    r.pair = k;
-                }
-            }
-        }
-        self.release_dirty = false;
-    }
-
-    /// Recomputes the contact of every released sibling pair with its allowance.
-    fn apply_release<const VISCOUS: bool>(&mut self) {
-        if self.release_dirty {
-            self.resolve_release();
-        }
-        let law = self.law;
-        let dt = self.dt;
-        let has_shear = !self.pairs.shear.is_empty();
-        let p = &self.particles;
-        for r in &mut self.release {
-            if r.pair == usize::MAX {
-                // Not listed any more: the siblings are farther apart than the skin.
-                r.ramp = 0.0;
-                r.allowance = 0.0;
-                continue;
-            }
-            let key = self.pairs.keys[r.pair];
-            let (i, j) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
-            let (ri, rj) = (p.radius[i], p.radius[j]);
-            let delta = ri + rj - norm(sub(p.position[j], p.position[i]));
-            let r_eff = ri * rj / (ri + rj);
-            let delta_cap = (r.force_cap / (law.hertz_k * r_eff.sqrt())).powf(2.0 / 3.0);
-            r.ramp = (r.ramp - r.rate).max(0.0);
-            r.allowance = r.ramp.max(delta - delta_cap).max(0.0);
-            let mut dummy = [0.0; 3];
-            self.pairs.out[r.pair] =
-                pair_force::<false, VISCOUS>(p, &law, dt, key, &mut dummy, r.allowance);
-            if has_shear {
-                self.pairs.shear[r.pair] = [0.0; 3];
-            }
-        }
-        self.release.retain(|r| r.ramp > 0.0 || r.allowance > 0.0);
-    }
-
-    fn pair_pass_impl<const FRICTION: bool, const VISCOUS: bool>(&mut self) {
-        let p = &self.particles;
-        let law = self.law;
-        let dt = self.dt;
-        let keys = &self.pairs.keys;
-        if FRICTION {
-            self.pairs
-                .out
-                .par_chunks_mut(PAIR_CHUNK)
-                .zip(self.pairs.shear.par_chunks_mut(PAIR_CHUNK))
-                .with_min_len(MIN_CHUNKS_PER_TASK)
-                .enumerate()
-                .for_each(|(c, (outs, shears))| {
-                    let base = c * PAIR_CHUNK;
-                    for k in 0..outs.len() {
-                        let key = keys[base + k];
-                        outs[k] =
-                            pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut shears[k], 0.0);
-                    }
-                });
-        } else {
-            self.pairs
-                .out
-                .par_chunks_mut(PAIR_CHUNK)
-                .with_min_len(MIN_CHUNKS_PER_TASK)
-                .enumerate()
-                .for_each(|(c, outs)| {
-                    let base = c * PAIR_CHUNK;
-                    let mut dummy = [0.0; 3];
-                    for k in 0..outs.len() {
-                        let key = keys[base + k];
-                        outs[k] =
-                            pair_force::<FRICTION, VISCOUS>(p, &law, dt, key, &mut dummy, 0.0);
-                    }
-                });
-        }
-    }
-
-    fn gather_pass(&mut self, dt: f64) -> Result<(), StepError> {
-        let fr = self.has_friction();
-        let visc = self.law.damping_c > 0.0;
-        let damp = self.params.local_damping > 0.0;
-        let grav = self.params.gravity.is_some();
-        macro_rules! go {
-            ($($f:literal $v:literal $d:literal $g:literal),*) => {
-                match (fr, visc, damp, grav) {
-                    $(($f, $v, $d, $g) => self.gather_impl::<$f, $v, $d, $g>(dt),)*
-                }
-            };
-        }
-        go!(
-            false false false false, false false false true, false false true false,
-            false false true true, false true false false, false true false true,
-            false true true false, false true true true, true false false false,
-            true false false true, true false true false, true false true true,
-            true true false false, true true false true, true true true false,
-            true true true true
-        )
-    }
-
-    fn gather_impl<
-        const FRICTION: bool,
-        const VISCOUS: bool,
-        const DAMP: bool,
-        const GRAV: bool,
-    >(
-        &mut self,
-        dt: f64,
-    ) -> Result<(), StepError> {
-        let n = self.particles.len();
-        let n_walls = self.walls.len();
-        let n_chunks = n.div_ceil(PARTICLE_CHUNK);
-        let stride = self.wall_stride();
-        self.wall_acc.clear();
-        let wall_chunk = n_walls.max(1);
-        self.wall_acc
-            .resize(n_chunks * wall_chunk, WallAcc::default());
-        self.flags.clear();
-        self.flags.resize(n_chunks, ChunkFlag::default());
-        if self.wall_shear.len() != n * stride {
-            self.wall_shear.resize(n * stride, [0.0; 3]);
-        }
-        // Index of each wall among the frictional walls (usize::MAX if frictionless).
-        let mut fric_slot = [usize::MAX; 16];
-        {
-            let mut q = 0;
-            for (w, wall) in self.walls.iter().enumerate() {
-                if wall.friction > 0.0 && w < 16 {
-                    fric_slot[w] = q;
-                    q += 1;
-                }
-            }
-        }
-        assert!(n_walls <= 16, "at most 16 walls are supported");
-        let law = self.law;
-        let alpha = self.params.local_damping;
-        let g = self.params.gravity.unwrap_or([0.0; 3]);
-        let h = 0.5 * dt;
-        let walls = &self.walls;
-        let pairs = &self.pairs;
-        let p = &mut self.particles;
-        let (pos, radius, mass, inv_mass, inv_inertia) =
-            (&p.position, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia);
-        p.force
-            .par_chunks_mut(PARTICLE_CHUNK)
-            .zip(p.torque.par_chunks_mut(PARTICLE_CHUNK))
-            .zip(p.velocity.par_chunks_mut(PARTICLE_CHUNK))
-            .zip(p.omega.par_chunks_mut(PARTICLE_CHUNK))
-            .zip(self.wall_shear.par_chunks_mut(PARTICLE_CHUNK * stride))
-            .zip(self.wall_acc.par_chunks_mut(wall_chunk))
-            .zip(self.flags.par_iter_mut())
-            .with_min_len(MIN_CHUNKS_PER_TASK)
-            .enumerate()
-            .for_each(|(c, ((((((fs, ts), vs), ws), wsh), acc), flag))| {
-                let base = c * PARTICLE_CHUNK;
-                for k in 0..fs.len() {
-                    let i = base + k;
-                    let x = pos[i];
-                    let r = radius[i];
-                    let mut f = [0.0; 3];
-                    let mut t = [0.0; 3];
-                    let a = pairs.incidence_start[i] as usize;
-                    let b = pairs.incidence_start[i + 1] as usize;
-                    for &e in &pairs.incidence[a..b] {
-                        let o = &pairs.out[(e >> 1) as usize];
-                        if e & 1 == 0 {
-                            f = add(f, o.force);
-                            if FRICTION {
-                                t = axpy(t, o.arm_i, o.torque_dir);
-                            }
-                        } else {
-                            f = sub(f, o.force);
-                            if FRICTION {
-                                t = axpy(t, o.arm_j, o.torque_dir);
-                            }
-                        }
-                    }
-                    let v = vs[k];
-                    let w = ws[k];
-                    for (wi, wall) in walls.iter().enumerate() {
-                        let fq = fric_slot[wi];
-                        let Some(cw) = wall.contact(x, r) else {
-                            if FRICTION && fq != usize::MAX {
-                                wsh[k * stride + fq] = [0.0; 3];
-                            }
-                            continue;
-                        };
-                        let delta = cw.overlap;
-                        if delta > r && flag.kind == 0 {
-                            *flag = ChunkFlag {
-                                slot: i,
-                                kind: 2,
-                                wall: wi,
-                            };
-                        }
-                        let nrm = cw.normal;
-                        let sqrt_rd = (r * delta).sqrt();
-                        let fel = law.hertz_k * sqrt_rd * delta;
-                        let arm = r - 0.5 * delta;
-                        let mut fnorm = fel;
-                        let mut ft = [0.0; 3];
-                        if VISCOUS || FRICTION {
-                            let mut vrel = sub(v, cw.wall_velocity);
-                            if FRICTION {
-                                vrel = sub(vrel, scale(cross(w, nrm), arm));
-                            }
-                            let vn = dot(vrel, nrm);
-                            if VISCOUS {
-                                let m_eff = 1.0 / inv_mass[i];
-                                let kn = 2.0 * law.e_star * sqrt_rd;
-                                fnorm = (fnorm - law.damping_c * (m_eff * kn).sqrt() * vn).max(0.0);
-                            }
-                            if FRICTION && fq != usize::MAX {
-                                let vt = sub(vrel, scale(nrm, vn));
-                                let sref = &mut wsh[k * stride + fq];
-                                let s = rotate_history(*sref, nrm);
-                                let s = axpy(s, dt, vt);
-                                let kt = 8.0 * law.g_star * sqrt_rd;
-                                let (fts, s) = coulomb(s, kt, wall.friction * fel);
-                                *sref = s;
-                                // Force on the sphere opposes its displacement relative to the wall.
-                                ft = scale(fts, -1.0);
-                                t = add(t, cross(scale(nrm, -arm), ft));
-                            }
-                        }
-                        let fw = axpy(ft, fnorm, nrm);
-                        f = add(f, fw);
-                        let cp = axpy(x, -arm, nrm);
-                        let aw = &mut acc[wi];
-                        aw.force = sub(aw.force, fw);
-                        aw.moment = sub(aw.moment, cross(sub(cp, wall.reference_point()), fw));
-                        aw.contacts += 1;
-                        aw.stiffness += 2.0 * law.e_star * sqrt_rd;
-                    }
-                    if GRAV {
-                        f = axpy(f, mass[i], g);
-                    }
-                    if DAMP {
-                        for d in 0..3 {
-                            f[d] -= alpha * f[d].abs() * sign(v[d]);
-                            t[d] -= alpha * t[d].abs() * sign(w[d]);
-                        }
-                    }
-                    fs[k] = f;
-                    ts[k] = t;
-                    let vn = axpy(v, h * inv_mass[i], f);
-                    let wn = axpy(w, h * inv_inertia[i], t);
-                    vs[k] = vn;
-                    ws[k] = wn;
-                    if flag.kind == 0
-                        && !(is_finite(f)
-                            && is_finite(t)
-                            && is_finite(vn)
-                            && is_finite(wn)
-                            && is_finite(x))
-                    {
-                        *flag = ChunkFlag {
-                            slot: i,
-                            kind: 1,
-                            wall: 0,
-                        };
-                    }
-                }
-            });
-        for (wi, wall) in self.walls.iter_mut().enumerate() {
-            let mut f = [0.0; 3];
-            let mut m = [0.0; 3];
-            let mut cnt = 0;
-            let mut k = 0.0;
-            for c in 0..n_chunks {
-                let a = &self.wall_acc[c * n_walls + wi];
-                f = add(f, a.force);
-                m = add(m, a.moment);
-                cnt += a.contacts;
-                k += a.stiffness;
-            }
-            wall.stiffness = k;
-            wall.force = f;
-            wall.moment = m;
-            wall.n_contacts = cnt;
-        }
-        if let Some(fl) = self.flags.iter().find(|f| f.kind != 0) {
-            let id = self.particles.id[fl.slot];
-            return Err(match fl.kind {
-                1 => StepError::NonFinite {
-                    id,
-                    step: self.steps + 1,
-                    what: "force, torque, velocity, spin or position",
-                },
-                _ => StepError::Escaped {
-                    id,
-                    step: self.steps + 1,
-                    wall: fl.wall,
-                },
-            });
-        }
-        Ok(())
+        self.bodies.clear();
+        self.bodies.extend((0..p.len()).map(|i| Body {
+            x: p.position[i],
+            r: p.radius[i],
+            v: p.velocity[i],
+            inv_m: p.inv_mass[i],
+            w: p.omega[i],
+            _pad: 0.0,
+        }));
+        self.acc.clear();
+        self.acc.resize(p.len(), Acc::default());
     }
 
     /// Elastic energy stored in all contacts, grain–grain and grain–wall: Hertz normal energy
@@ -885,131 +661,5 @@ impl World {
             return f64::INFINITY;
         }
         (res / p.len() as f64) / (cf / nc as f64)
-    }
-}
-
-#[inline(always)]
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}
-
-/// Projects a tangential history vector onto the plane normal to `n`, keeping its length
-/// (the contact plane rotates with the grains).
-#[inline(always)]
-fn rotate_history(s: Vec3, n: Vec3) -> Vec3 {
-    let sn = dot(s, n);
-    if sn == 0.0 {
-        return s;
-    }
-    let old = norm2(s);
-    let s2 = sub(s, scale(n, sn));
-    let new = norm2(s2);
-    if new > 0.0 {
-        scale(s2, (old / new).sqrt())
-    } else {
-        s2
-    }
-}
-
-/// Tangential spring force kt s capped at `cap` (= mu Fn); returns (kt s, s) with s reduced
-/// to the sliding limit when the cap is reached.
-#[inline(always)]
-fn coulomb(s: Vec3, kt: f64, cap: f64) -> (Vec3, Vec3) {
-    let f = scale(s, kt);
-    let f2 = norm2(f);
-    if f2 > cap * cap {
-        if cap <= 0.0 {
-            return ([0.0; 3], [0.0; 3]);
-        }
-        let q = cap / f2.sqrt();
-        (scale(f, q), scale(s, q))
-    } else {
-        (f, s)
-    }
-}
-
-/// Hertz–Mindlin force of one listed pair `key = (i << 32) | j`; updates its tangential
-/// history `shear` (displacement of j relative to i at the contact, m).
-#[inline(always)]
-fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
-    p: &ParticleSet,
-    law: &ContactLaw,
-    dt: f64,
-    key: u64,
-    shear: &mut Vec3,
-    allowance: f64,
-) -> PairForce {
-    let i = (key >> 32) as usize;
-    let j = (key & 0xffff_ffff) as usize;
-    let xi = p.position[i];
-    let xj = p.position[j];
-    let d = sub(xj, xi);
-    let dist2 = norm2(d);
-    let ri = p.radius[i];
-    let rj = p.radius[j];
-    let sum = ri + rj;
-    if dist2 >= sum * sum {
-        if FRICTION {
-            *shear = [0.0; 3];
-        }
-        return PairForce::default();
-    }
-    let dist = dist2.sqrt();
-    let nrm = scale(d, 1.0 / dist);
-    let delta = sum - dist - allowance;
-    if delta <= 0.0 {
-        if FRICTION {
-            *shear = [0.0; 3];
-        }
-        return PairForce::default();
-    }
-    let r_eff = ri * rj / sum;
-    let sqrt_rd = (r_eff * delta).sqrt();
-    let fel = law.hertz_k * sqrt_rd * delta;
-    let arm_i = ri - 0.5 * delta;
-    let arm_j = rj - 0.5 * delta;
-    let mut fnorm = fel;
-    let mut ft_i = [0.0; 3];
-    let mut tdir = [0.0; 3];
-    if VISCOUS || FRICTION {
-        let mut vrel = sub(p.velocity[j], p.velocity[i]);
-        if FRICTION {
-            let wi = p.omega[i];
-            let wj = p.omega[j];
-            vrel = sub(
-                vrel,
-                add(scale(cross(wj, nrm), arm_j), scale(cross(wi, nrm), arm_i)),
-            );
-        }
-        let vn = dot(vrel, nrm);
-        if VISCOUS {
-            let m_eff = 1.0 / (p.inv_mass[i] + p.inv_mass[j]);
-            let kn = 2.0 * law.e_star * sqrt_rd;
-            fnorm = (fnorm - law.damping_c * (m_eff * kn).sqrt() * vn).max(0.0);
-        }
-        if FRICTION {
-            let vt = sub(vrel, scale(nrm, vn));
-            let s = rotate_history(*shear, nrm);
-            let s = axpy(s, dt, vt);
-            let kt = 8.0 * law.g_star * sqrt_rd;
-            let (f, s) = coulomb(s, kt, law.friction * fel);
-            *shear = s;
-            ft_i = f;
-            tdir = cross(nrm, ft_i);
-        }
-    }
-    PairForce {
-        force: axpy(ft_i, -fnorm, nrm),
-        torque_dir: tdir,
-        arm_i,
-        arm_j,
-        normal_force: fnorm,
-        overlap: delta,
     }
 }

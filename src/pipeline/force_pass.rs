@@ -1,0 +1,887 @@
+//! The force pass of a step: sphere–sphere contacts scattered onto the particles, then walls,
+//! body forces, local damping and the second half kick.
+//!
+//! **Pairs.** The listed pairs are evaluated in ascending pair order (sorted keys (i, j),
+//! i < j) and each pair's force and torques are added to its two particles as soon as it is
+//! evaluated, so every particle sums its pair contributions in ascending pair order:
+//! - on one thread, a single loop over the pairs;
+//! - on T threads, the particles are cut into segments of whole chunks. A pair whose second
+//!   particle lies in a later segment than its first (a *cross* pair) is evaluated first, all
+//!   of them in parallel; then the segments run in parallel, each adding first the cross pairs
+//!   that end in it (their indices are below those of all its own pairs, whose first particle
+//!   lies in the segment) and then its own pairs in order, taking the cross ones from the first
+//!   phase.
+//!
+//! Either way each particle's sum is taken over the same terms in the same order, so results
+//! are bitwise identical for any number of threads. (They are also those of the earlier
+//! scheme, one force record per pair summed per particle in ascending pair order: pairs that
+//! do not touch added exact zeros to sums that start at +0.)
+//!
+//! Every pair also leaves its [`PairForce`] record (zero when not touching) for the analyses
+//! that read contacts after a step (particle stresses, energies, contact counts).
+//!
+//! **Walls and particles.** Then, per fixed chunk of particles in parallel: the wall contacts
+//! (wall by wall, testing only the particles listed near the wall at the last neighbour-list
+//! rebuild), gravity, local damping and the second half kick. Wall loads are summed per chunk,
+//! then over chunks in chunk order.
+
+use super::world::{ChunkFlag, WallAcc, World, MIN_CHUNKS_PER_TASK, PARTICLE_CHUNK};
+use crate::dynamics::contact_law::ContactLaw;
+use crate::geometry::pairs::PairForce;
+use crate::geometry::Wall;
+use crate::math::*;
+use rayon::prelude::*;
+
+/// A sphere–sphere contact as evaluated by [`pair_force`].
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Contact {
+    /// Total force on the first sphere i, N.
+    pub force: Vec3,
+    /// n × Ft_i, N (torque on i is `arm_i` times it, on j `arm_j` times it).
+    pub torque_dir: Vec3,
+    /// r_i - delta/2, m.
+    pub arm_i: f64,
+    /// r_j - delta/2, m.
+    pub arm_j: f64,
+    /// Normal force magnitude (elastic plus damping, >= 0), N.
+    pub normal_force: f64,
+    /// Overlap delta > 0, m.
+    pub overlap: f64,
+}
+
+impl Contact {
+    #[inline(always)]
+    fn record(&self) -> PairForce {
+        PairForce {
+            force: self.force,
+            torque_dir: self.torque_dir,
+            normal_force: self.normal_force,
+            overlap: self.overlap,
+        }
+    }
+}
+
+/// The particle fields a pair evaluation reads, packed (96 bytes), loaded each step by the
+/// first half kick from the [`crate::dynamics::ParticleSet`].
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C)]
+pub(crate) struct Body {
+    /// Centre, m.
+    pub x: Vec3,
+    /// Radius, m.
+    pub r: f64,
+    /// Velocity (after the first half kick), m/s.
+    pub v: Vec3,
+    /// Inverse integration mass, 1/kg.
+    pub inv_m: f64,
+    /// Angular velocity (after the first half kick), rad/s.
+    pub w: Vec3,
+    pub _pad: f64,
+}
+
+/// Sum of the pair forces (N) and torques (N m) on one particle.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Acc {
+    pub f: Vec3,
+    pub t: Vec3,
+}
+
+/// How the pairs are split between parallel tasks (see the module documentation); rebuilt
+/// when the neighbour list, the number of particles or the number of segments changes.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Segments {
+    /// Particle slots of segment s: `bounds[s]..bounds[s + 1]` (multiples of the chunk size).
+    bounds: Vec<usize>,
+    /// Pairs whose first particle lies in segment s: `pair_bounds[s]..pair_bounds[s + 1]`.
+    pair_bounds: Vec<usize>,
+    /// Indices of the cross pairs, ascending (so grouped by the segment of their first particle).
+    cross: Vec<u32>,
+    /// Cross pairs starting in segment s: `cross[cross_bounds[s]..cross_bounds[s + 1]]`.
+    cross_bounds: Vec<usize>,
+    /// Positions in `cross` of the cross pairs ending in segment s, ascending, at
+    /// `incoming_bounds[s]..incoming_bounds[s + 1]`.
+    incoming: Vec<u32>,
+    incoming_bounds: Vec<usize>,
+    /// Contacts of the cross pairs (first phase), aligned with `cross`.
+    cross_out: Vec<Option<Contact>>,
+    /// (neighbour-list version, particles, segments) the split was made for.
+    stamp: Option<(u64, usize, usize)>,
+}
+
+impl Segments {
+    fn count(&self) -> usize {
+        self.bounds.len() - 1
+    }
+
+    /// Splits `n` particles into `s` segments of whole chunks and classifies the `keys`.
+    fn plan(&mut self, keys: &[u64], n: usize, s: usize, version: u64) {
+        if self.stamp == Some((version, n, s)) {
+            return;
+        }
+        let n_chunks = n.div_ceil(PARTICLE_CHUNK);
+        self.bounds = (0..=s)
+            .map(|q| (q * n_chunks / s * PARTICLE_CHUNK).min(n))
+            .collect();
+        self.pair_bounds = self
+            .bounds
+            .iter()
+            .map(|&b| keys.partition_point(|&k| ((k >> 32) as usize) < b))
+            .collect();
+        self.cross.clear();
+        self.cross_bounds.clear();
+        self.cross_bounds.push(0);
+        let mut ends_in = Vec::new();
+        for q in 0..s {
+            let end = self.bounds[q + 1];
+            for k in self.pair_bounds[q]..self.pair_bounds[q + 1] {
+                let j = (keys[k] & 0xffff_ffff) as usize;
+                if j >= end {
+                    self.cross.push(k as u32);
+                    ends_in.push(self.bounds.partition_point(|&b| b <= j) - 1);
+                }
+            }
+            self.cross_bounds.push(self.cross.len());
+        }
+        // Counting sort of the cross pairs by the segment they end in (stable: ascending).
+        self.incoming_bounds.clear();
+        self.incoming_bounds.resize(s + 1, 0);
+        for &q in &ends_in {
+            self.incoming_bounds[q + 1] += 1;
+        }
+        for q in 0..s {
+            self.incoming_bounds[q + 1] += self.incoming_bounds[q];
+        }
+        let mut fill = self.incoming_bounds.clone();
+        self.incoming.clear();
+        self.incoming.resize(self.cross.len(), 0);
+        for (c, &q) in ends_in.iter().enumerate() {
+            self.incoming[fill[q]] = c as u32;
+            fill[q] += 1;
+        }
+        self.cross_out.clear();
+        self.cross_out.resize(self.cross.len(), None);
+        self.stamp = Some((version, n, s));
+    }
+}
+
+/// Cuts `v` into consecutive pieces `bounds[q] * unit..bounds[q + 1] * unit` (an empty `v`
+/// gives empty pieces).
+fn split_at_bounds<'a, T>(v: &'a mut [T], bounds: &[usize], unit: usize) -> Vec<&'a mut [T]> {
+    let mut out = Vec::with_capacity(bounds.len() - 1);
+    if v.is_empty() {
+        out.resize_with(bounds.len() - 1, || &mut [][..]);
+        return out;
+    }
+    let mut rest = &mut v[bounds[0] * unit..];
+    for q in 0..bounds.len() - 1 {
+        let (a, b) = std::mem::take(&mut rest).split_at_mut((bounds[q + 1] - bounds[q]) * unit);
+        out.push(a);
+        rest = b;
+    }
+    out
+}
+
+/// The release allowance of pair `k`, if it is a released sibling pair (`release` sorted).
+#[inline(always)]
+fn released(release: &[(usize, f64)], k: usize) -> Option<f64> {
+    release
+        .binary_search_by_key(&k, |e| e.0)
+        .ok()
+        .map(|q| release[q].1)
+}
+
+/// Evaluates pair `k` = (i, j) (indices into `b`) with its history `shear`; with `RELEASE`,
+/// a released sibling pair is frictionless with its allowance and its history is cleared.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn eval_pair<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
+    b: &[Body],
+    law: &ContactLaw,
+    dt: f64,
+    release: &[(usize, f64)],
+    k: usize,
+    i: usize,
+    j: usize,
+    shear: &mut Vec3,
+) -> Option<Contact> {
+    let mut dummy = [0.0; 3];
+    if RELEASE {
+        if let Some(allowance) = released(release, k) {
+            if FRICTION {
+                *shear = [0.0; 3];
+            }
+            return pair_force::<false, VISCOUS>(b, law, dt, i, j, &mut dummy, allowance);
+        }
+    }
+    if FRICTION {
+        pair_force::<true, VISCOUS>(b, law, dt, i, j, shear, 0.0)
+    } else {
+        pair_force::<false, VISCOUS>(b, law, dt, i, j, &mut dummy, 0.0)
+    }
+}
+
+/// Adds contact `c` of a pair to its first particle `i` (force and torque).
+#[inline(always)]
+fn add_to_i<const FRICTION: bool>(acc: &mut Acc, c: &Contact) {
+    acc.f = add(acc.f, c.force);
+    if FRICTION {
+        acc.t = axpy(acc.t, c.arm_i, c.torque_dir);
+    }
+}
+
+/// Adds contact `c` of a pair to its second particle `j` (opposite force, own torque arm).
+#[inline(always)]
+fn add_to_j<const FRICTION: bool>(acc: &mut Acc, c: &Contact) {
+    acc.f = sub(acc.f, c.force);
+    if FRICTION {
+        acc.t = axpy(acc.t, c.arm_j, c.torque_dir);
+    }
+}
+
+/// Evaluates the pairs `keys` (pair indices from `k0`) whose particles all lie in `b` (slots
+/// from `base`), writing their records and history and adding them to `acc` (same slots as
+/// `b`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn scatter_run<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
+    b: &[Body],
+    acc: &mut [Acc],
+    base: usize,
+    law: &ContactLaw,
+    dt: f64,
+    release: &[(usize, f64)],
+    k0: usize,
+    keys: &[u64],
+    out: &mut [PairForce],
+    shear: &mut [Vec3],
+) {
+    let mut dummy = [0.0; 3];
+    for (kl, (&key, o)) in keys.iter().zip(out.iter_mut()).enumerate() {
+        let i = (key >> 32) as usize - base;
+        let j = (key & 0xffff_ffff) as usize - base;
+        let s = if FRICTION { &mut shear[kl] } else { &mut dummy };
+        match eval_pair::<FRICTION, VISCOUS, RELEASE>(b, law, dt, release, k0 + kl, i, j, s) {
+            Some(c) => {
+                *o = c.record();
+                add_to_i::<FRICTION>(&mut acc[i], &c);
+                add_to_j::<FRICTION>(&mut acc[j], &c);
+            }
+            None => *o = PairForce::default(),
+        }
+    }
+}
+
+impl World {
+    /// Pair forces, walls, body forces, damping and the second half kick (`dt` = 0: forces
+    /// only), from the packed particles and cleared accumulators left by the first half kick.
+    /// See the module documentation.
+    pub(super) fn force_pass(&mut self, dt: f64) -> Result<(), super::StepError> {
+        self.prepare_release();
+        let fr = self.has_friction();
+        let visc = self.law.damping_c > 0.0;
+        let rel = !self.release_pairs.is_empty();
+        let t1 = self.counters.enabled.then(std::time::Instant::now);
+        match (fr, visc, rel) {
+            (false, false, false) => self.pair_scatter::<false, false, false>(),
+            (false, true, false) => self.pair_scatter::<false, true, false>(),
+            (true, false, false) => self.pair_scatter::<true, false, false>(),
+            (true, true, false) => self.pair_scatter::<true, true, false>(),
+            (false, false, true) => self.pair_scatter::<false, false, true>(),
+            (false, true, true) => self.pair_scatter::<false, true, true>(),
+            (true, false, true) => self.pair_scatter::<true, false, true>(),
+            (true, true, true) => self.pair_scatter::<true, true, true>(),
+        }
+        if let Some(t1) = t1 {
+            self.counters.pair_forces.total += t1.elapsed();
+            self.counters.pair_forces.calls += 1;
+        }
+        let t2 = self.counters.enabled.then(std::time::Instant::now);
+        let damp = self.params.local_damping > 0.0;
+        let grav = self.params.gravity.is_some();
+        macro_rules! go {
+            ($($f:literal $v:literal $d:literal $g:literal),*) => {
+                match (fr, visc, damp, grav) {
+                    $(($f, $v, $d, $g) => self.finish_impl::<$f, $v, $d, $g>(dt),)*
+                }
+            };
+        }
+        let r = go!(
+            false false false false, false false false true, false false true false,
+            false false true true, false true false false, false true false true,
+            false true true false, false true true true, true false false false,
+            true false false true, true false true false, true false true true,
+            true true false false, true true false true, true true true false,
+            true true true true
+        );
+        if let Some(t2) = t2 {
+            self.counters.gather.total += t2.elapsed();
+            self.counters.gather.calls += 1;
+        }
+        r
+    }
+
+    /// Finds the pair index of every sibling release (after a neighbour-list rebuild).
+    fn resolve_release(&mut self) {
+        let p = &self.particles;
+        let mut slot_of = vec![u32::MAX; p.next_id as usize];
+        for (k, &id) in p.id.iter().enumerate() {
+            slot_of[id as usize] = k as u32;
+        }
+        for r in &mut self.release {
+            let a = slot_of.get(r.id_a as usize).copied().unwrap_or(u32::MAX);
+            let b = slot_of.get(r.id_b as usize).copied().unwrap_or(u32::MAX);
+            r.pair = usize::MAX;
+            if a != u32::MAX && b != u32::MAX {
+                let (i, j) = if a < b { (a, b) } else { (b, a) };
+                let key = ((i as u64) << 32) | j as u64;
+                if let Ok(k) = self.pairs.keys.binary_search(&key) {
+                    r.pair = k;
+                }
+            }
+        }
+        self.release_dirty = false;
+    }
+
+    /// Advances every sibling release by one step and lists the allowance of each released
+    /// pair for this force evaluation (`release_pairs`, sorted by pair); releases that ended
+    /// act one last time with allowance zero and are dropped.
+    fn prepare_release(&mut self) {
+        self.release_pairs.clear();
+        if self.release.is_empty() {
+            return;
+        }
+        if self.release_dirty {
+            self.resolve_release();
+        }
+        let law = self.law;
+        let p = &self.particles;
+        for r in &mut self.release {
+            if r.pair == usize::MAX {
+                // Not listed any more: the siblings are farther apart than the skin.
+                r.ramp = 0.0;
+                r.allowance = 0.0;
+                continue;
+            }
+            let key = self.pairs.keys[r.pair];
+            let (i, j) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let delta = ri + rj - norm(sub(p.position[j], p.position[i]));
+            let r_eff = ri * rj / (ri + rj);
+            let delta_cap = (r.force_cap / (law.hertz_k * r_eff.sqrt())).powf(2.0 / 3.0);
+            r.ramp = (r.ramp - r.rate).max(0.0);
+            r.allowance = r.ramp.max(delta - delta_cap).max(0.0);
+            self.release_pairs.push((r.pair, r.allowance));
+        }
+        // A pair released twice keeps the allowance of its last release.
+        self.release_pairs.reverse();
+        self.release_pairs.sort_by_key(|e| e.0);
+        self.release_pairs.dedup_by_key(|e| e.0);
+        self.release.retain(|r| r.ramp > 0.0 || r.allowance > 0.0);
+    }
+
+    /// Evaluates every listed pair, writes its record and history, and adds its force and
+    /// torques to the accumulators of its particles.
+    // Not inlined: one call per step, and profiles show the stage by name.
+    #[inline(never)]
+    fn pair_scatter<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(&mut self) {
+        let n = self.particles.len();
+        let n_chunks = n.div_ceil(PARTICLE_CHUNK);
+        let want = rayon::current_num_threads()
+            .min(n_chunks / MIN_CHUNKS_PER_TASK)
+            .max(1);
+        self.segments
+            .plan(&self.pairs.keys, n, want, self.list_version);
+        let law = self.law;
+        let dt = self.dt;
+        let release = &self.release_pairs[..];
+        let keys = &self.pairs.keys[..];
+        let bodies = &self.bodies[..];
+        if !FRICTION {
+            // No history: an empty slice stands for it in the splits below.
+            self.pairs.shear.clear();
+        }
+
+        if self.segments.count() == 1 {
+            scatter_run::<FRICTION, VISCOUS, RELEASE>(
+                bodies,
+                &mut self.acc,
+                0,
+                &law,
+                dt,
+                release,
+                0,
+                keys,
+                &mut self.pairs.out,
+                &mut self.pairs.shear,
+            );
+            return;
+        }
+
+        // Phase 1: the cross pairs, per segment of their first particle.
+        let seg = &mut self.segments;
+        {
+            let shears = split_at_bounds(&mut self.pairs.shear, &seg.pair_bounds, 1);
+            let outs = split_at_bounds(&mut seg.cross_out, &seg.cross_bounds, 1);
+            let (cross, pair_bounds, cross_bounds) =
+                (&seg.cross, &seg.pair_bounds, &seg.cross_bounds);
+            shears
+                .into_par_iter()
+                .zip(outs)
+                .enumerate()
+                .for_each(|(q, (shear, out))| {
+                    let kb = pair_bounds[q];
+                    let mut dummy = [0.0; 3];
+                    for (c, o) in cross[cross_bounds[q]..cross_bounds[q + 1]].iter().zip(out) {
+                        let k = *c as usize;
+                        let key = keys[k];
+                        let (i, j) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
+                        let s = if FRICTION {
+                            &mut shear[k - kb]
+                        } else {
+                            &mut dummy
+                        };
+                        *o = eval_pair::<FRICTION, VISCOUS, RELEASE>(
+                            bodies, &law, dt, release, k, i, j, s,
+                        );
+                    }
+                });
+        }
+
+        // Phase 2: the segments, each on its own particles.
+        let seg = &self.segments;
+        let accs = split_at_bounds(&mut self.acc, &seg.bounds, 1);
+        let outs = split_at_bounds(&mut self.pairs.out, &seg.pair_bounds, 1);
+        let shears = split_at_bounds(&mut self.pairs.shear, &seg.pair_bounds, 1);
+        accs.into_par_iter()
+            .zip(outs)
+            .zip(shears)
+            .enumerate()
+            .for_each(|(q, ((acc, out), shear))| {
+                let (base, end) = (seg.bounds[q], seg.bounds[q + 1]);
+                let (kb, ke) = (seg.pair_bounds[q], seg.pair_bounds[q + 1]);
+                let b = &bodies[base..end];
+                // Cross pairs ending here: their indices precede all of this segment's pairs.
+                for &c in &seg.incoming[seg.incoming_bounds[q]..seg.incoming_bounds[q + 1]] {
+                    if let Some(ct) = &seg.cross_out[c as usize] {
+                        let j = (keys[seg.cross[c as usize] as usize] & 0xffff_ffff) as usize;
+                        add_to_j::<FRICTION>(&mut acc[j - base], ct);
+                    }
+                }
+                // Own pairs in order: runs of internal pairs between the cross pairs.
+                let (c0, c1) = (seg.cross_bounds[q], seg.cross_bounds[q + 1]);
+                let mut k = kb;
+                for (&ck, ct) in seg.cross[c0..c1].iter().zip(&seg.cross_out[c0..c1]) {
+                    let ck = ck as usize;
+                    let (a, z) = (k - kb, ck - kb);
+                    let s = if FRICTION {
+                        &mut shear[a..z]
+                    } else {
+                        &mut [][..]
+                    };
+                    scatter_run::<FRICTION, VISCOUS, RELEASE>(
+                        b,
+                        acc,
+                        base,
+                        &law,
+                        dt,
+                        release,
+                        k,
+                        &keys[k..ck],
+                        &mut out[a..z],
+                        s,
+                    );
+                    out[z] = PairForce::default();
+                    if let Some(ct) = ct {
+                        out[z] = ct.record();
+                        let i = (keys[ck] >> 32) as usize;
+                        add_to_i::<FRICTION>(&mut acc[i - base], ct);
+                    }
+                    k = ck + 1;
+                }
+                let (a, z) = (k - kb, ke - kb);
+                let s = if FRICTION {
+                    &mut shear[a..z]
+                } else {
+                    &mut [][..]
+                };
+                scatter_run::<FRICTION, VISCOUS, RELEASE>(
+                    b,
+                    acc,
+                    base,
+                    &law,
+                    dt,
+                    release,
+                    k,
+                    &keys[k..ke],
+                    &mut out[a..z],
+                    s,
+                );
+            });
+    }
+}
+
+/// Contacts of one wall with its candidate particles `cand` (slots) in one chunk whose first
+/// slot is `base`: adds to the particles' sums `acc` (chunk slots), the chunk's load on the
+/// wall `aw` and the chunk's `flag`; updates the sphere–wall history `wsh` (chunk slots ×
+/// `stride`, column `fq` for a frictional wall, `usize::MAX` otherwise).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn wall_contacts<const FRICTION: bool, const VISCOUS: bool>(
+    wall: &Wall,
+    wi: usize,
+    fq: usize,
+    stride: usize,
+    cand: &[u32],
+    base: usize,
+    law: &ContactLaw,
+    dt: f64,
+    bodies: &[Body],
+    acc: &mut [Acc],
+    wsh: &mut [Vec3],
+    aw: &mut WallAcc,
+    flag: &mut ChunkFlag,
+) {
+    for &slot in cand {
+        let i = slot as usize;
+        let k = i - base;
+        let b = &bodies[k];
+        let (x, r) = (b.x, b.r);
+        let Some(cw) = wall.contact(x, r) else {
+            if FRICTION && fq != usize::MAX {
+                wsh[k * stride + fq] = [0.0; 3];
+            }
+            continue;
+        };
+        let delta = cw.overlap;
+        if delta > r && (flag.kind == 0 || i < flag.slot) {
+            *flag = ChunkFlag {
+                slot: i,
+                kind: 2,
+                wall: wi,
+            };
+        }
+        let nrm = cw.normal;
+        let sqrt_rd = (r * delta).sqrt();
+        let fel = law.hertz_k * sqrt_rd * delta;
+        let arm = r - 0.5 * delta;
+        let mut fnorm = fel;
+        let mut ft = [0.0; 3];
+        let a = &mut acc[k];
+        if VISCOUS || FRICTION {
+            let mut vrel = sub(b.v, cw.wall_velocity);
+            if FRICTION {
+                vrel = sub(vrel, scale(cross(b.w, nrm), arm));
+            }
+            let vn = dot(vrel, nrm);
+            if VISCOUS {
+                let m_eff = 1.0 / b.inv_m;
+                let kn = 2.0 * law.e_star * sqrt_rd;
+                fnorm = (fnorm - law.damping_c * (m_eff * kn).sqrt() * vn).max(0.0);
+            }
+            if FRICTION && fq != usize::MAX {
+                let vt = sub(vrel, scale(nrm, vn));
+                let sref = &mut wsh[k * stride + fq];
+                let s = rotate_history(*sref, nrm);
+                let s = axpy(s, dt, vt);
+                let kt = 8.0 * law.g_star * sqrt_rd;
+                let (fts, s) = coulomb(s, kt, wall.friction * fel);
+                *sref = s;
+                // Force on the sphere opposes its displacement relative to the wall.
+                ft = scale(fts, -1.0);
+                a.t = add(a.t, cross(scale(nrm, -arm), ft));
+            }
+        }
+        let fw = axpy(ft, fnorm, nrm);
+        a.f = add(a.f, fw);
+        let cp = axpy(x, -arm, nrm);
+        aw.force = sub(aw.force, fw);
+        aw.moment = sub(aw.moment, cross(sub(cp, wall.reference_point()), fw));
+        aw.contacts += 1;
+        aw.stiffness += 2.0 * law.e_star * sqrt_rd;
+    }
+}
+
+impl World {
+    /// Walls, gravity, local damping and the second half kick, per chunk of particles, from
+    /// the pair sums in `acc`; writes the particles' force, torque, velocity and spin.
+    // Not inlined: one call per step, and profiles show the stage by name.
+    #[inline(never)]
+    fn finish_impl<
+        const FRICTION: bool,
+        const VISCOUS: bool,
+        const DAMP: bool,
+        const GRAV: bool,
+    >(
+        &mut self,
+        dt: f64,
+    ) -> Result<(), super::StepError> {
+        let n = self.particles.len();
+        let n_walls = self.walls.len();
+        let n_chunks = n.div_ceil(PARTICLE_CHUNK);
+        let stride = self.wall_stride();
+        self.wall_acc.clear();
+        let wall_chunk = n_walls.max(1);
+        self.wall_acc
+            .resize(n_chunks * wall_chunk, WallAcc::default());
+        self.flags.clear();
+        self.flags.resize(n_chunks, ChunkFlag::default());
+        if self.wall_shear.len() != n * stride {
+            self.wall_shear.resize(n * stride, [0.0; 3]);
+        }
+        assert!(n_walls <= 16, "at most 16 walls are supported");
+        // Index of each wall among the frictional walls (usize::MAX if frictionless).
+        let mut fric_slot = [usize::MAX; 16];
+        let mut q = 0;
+        for (w, wall) in self.walls.iter().enumerate() {
+            if wall.friction > 0.0 {
+                fric_slot[w] = q;
+                q += 1;
+            }
+        }
+        let law = self.law;
+        let pair_dt = self.dt;
+        let alpha = self.params.local_damping;
+        let g = self.params.gravity.unwrap_or([0.0; 3]);
+        let h = 0.5 * dt;
+        let walls = &self.walls;
+        let (cand, cand_start) = (&self.wall_cand, &self.wall_cand_start);
+        let bodies = &self.bodies;
+        let p = &mut self.particles;
+        let (mass, inv_mass, inv_inertia) = (&p.mass, &p.inv_mass, &p.inv_inertia);
+        p.force
+            .par_chunks_mut(PARTICLE_CHUNK)
+            .zip(p.torque.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(p.velocity.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(p.omega.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(self.acc.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(self.wall_shear.par_chunks_mut(PARTICLE_CHUNK * stride))
+            .zip(self.wall_acc.par_chunks_mut(wall_chunk))
+            .zip(self.flags.par_iter_mut())
+            .with_min_len(MIN_CHUNKS_PER_TASK)
+            .enumerate()
+            .for_each(|(c, (((((((fs, ts), vs), ws), accs), wsh), wacc), flag))| {
+                let base = c * PARTICLE_CHUNK;
+                let m = fs.len();
+                let bs = &bodies[base..base + m];
+                for (wi, (wall, aw)) in walls.iter().zip(wacc.iter_mut()).enumerate() {
+                    let e = c * n_walls + wi;
+                    let list = &cand[cand_start[e] as usize..cand_start[e + 1] as usize];
+                    wall_contacts::<FRICTION, VISCOUS>(
+                        wall,
+                        wi,
+                        fric_slot[wi],
+                        stride,
+                        list,
+                        base,
+                        &law,
+                        pair_dt,
+                        bs,
+                        accs,
+                        wsh,
+                        aw,
+                        flag,
+                    );
+                }
+                let range = base..base + m;
+                let (mass, inv_mass, inv_inertia) = (
+                    &mass[range.clone()],
+                    &inv_mass[range.clone()],
+                    &inv_inertia[range],
+                );
+                let (ts, vs, ws, accs) = (&mut ts[..m], &mut vs[..m], &mut ws[..m], &accs[..m]);
+                for k in 0..m {
+                    let mut f = accs[k].f;
+                    let mut t = accs[k].t;
+                    let v = bs[k].v;
+                    let w = bs[k].w;
+                    if GRAV {
+                        f = axpy(f, mass[k], g);
+                    }
+                    if DAMP {
+                        for d in 0..3 {
+                            f[d] -= alpha * f[d].abs() * sign(v[d]);
+                            t[d] -= alpha * t[d].abs() * sign(w[d]);
+                        }
+                    }
+                    fs[k] = f;
+                    ts[k] = t;
+                    let vn = axpy(v, h * inv_mass[k], f);
+                    let wn = axpy(w, h * inv_inertia[k], t);
+                    vs[k] = vn;
+                    ws[k] = wn;
+                    // A non-finite force or torque makes the new velocity or spin non-finite
+                    // (v + (h/m) F with finite h/m, also for h = 0), and a sum of finite
+                    // values of physical size stays finite: one test covers all five vectors.
+                    let x = bs[k].x;
+                    let probe =
+                        (vn[0] + vn[1] + vn[2]) + (wn[0] + wn[1] + wn[2]) + (x[0] + x[1] + x[2]);
+                    let i = base + k;
+                    if !probe.is_finite() && (flag.kind == 0 || i < flag.slot) {
+                        *flag = ChunkFlag {
+                            slot: i,
+                            kind: 1,
+                            wall: 0,
+                        };
+                    }
+                }
+            });
+        for (wi, wall) in self.walls.iter_mut().enumerate() {
+            let mut f = [0.0; 3];
+            let mut m = [0.0; 3];
+            let mut cnt = 0;
+            let mut k = 0.0;
+            for c in 0..n_chunks {
+                let a = &self.wall_acc[c * n_walls + wi];
+                f = add(f, a.force);
+                m = add(m, a.moment);
+                cnt += a.contacts;
+                k += a.stiffness;
+            }
+            wall.stiffness = k;
+            wall.force = f;
+            wall.moment = m;
+            wall.n_contacts = cnt;
+        }
+        if let Some(fl) = self.flags.iter().find(|f| f.kind != 0) {
+            let id = self.particles.id[fl.slot];
+            return Err(match fl.kind {
+                1 => super::StepError::NonFinite {
+                    id,
+                    step: self.steps + 1,
+                    what: "force, torque, velocity, spin or position",
+                },
+                _ => super::StepError::Escaped {
+                    id,
+                    step: self.steps + 1,
+                    wall: fl.wall,
+                },
+            });
+        }
+        Ok(())
+    }
+}
+
+#[inline(always)]
+pub(super) fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Projects a tangential history vector onto the plane normal to `n`, keeping its length
+/// (the contact plane rotates with the grains).
+#[inline(always)]
+fn rotate_history(s: Vec3, n: Vec3) -> Vec3 {
+    let sn = dot(s, n);
+    if sn == 0.0 {
+        return s;
+    }
+    let old = norm2(s);
+    let s2 = sub(s, scale(n, sn));
+    let new = norm2(s2);
+    if new > 0.0 {
+        scale(s2, (old / new).sqrt())
+    } else {
+        s2
+    }
+}
+
+/// Tangential spring force kt s capped at `cap` (= mu Fn); returns (kt s, s) with s reduced
+/// to the sliding limit when the cap is reached.
+#[inline(always)]
+fn coulomb(s: Vec3, kt: f64, cap: f64) -> (Vec3, Vec3) {
+    let f = scale(s, kt);
+    let f2 = norm2(f);
+    if f2 > cap * cap {
+        if cap <= 0.0 {
+            return ([0.0; 3], [0.0; 3]);
+        }
+        let q = cap / f2.sqrt();
+        (scale(f, q), scale(s, q))
+    } else {
+        (f, s)
+    }
+}
+
+/// Hertz–Mindlin contact of spheres `i` < `j` of `b`, acting on the overlap minus
+/// `allowance` (m); `None` when they do not touch. Updates the tangential history `shear`
+/// (displacement of j relative to i at the contact, m; cleared when not touching).
+#[inline(always)]
+fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
+    b: &[Body],
+    law: &ContactLaw,
+    dt: f64,
+    i: usize,
+    j: usize,
+    shear: &mut Vec3,
+    allowance: f64,
+) -> Option<Contact> {
+    let (bi, bj) = (&b[i], &b[j]);
+    let d = sub(bj.x, bi.x);
+    let dist2 = norm2(d);
+    let ri = bi.r;
+    let rj = bj.r;
+    let sum = ri + rj;
+    if dist2 >= sum * sum {
+        if FRICTION {
+            *shear = [0.0; 3];
+        }
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let nrm = scale(d, 1.0 / dist);
+    let delta = sum - dist - allowance;
+    if delta <= 0.0 {
+        if FRICTION {
+            *shear = [0.0; 3];
+        }
+        return None;
+    }
+    let r_eff = ri * rj / sum;
+    let sqrt_rd = (r_eff * delta).sqrt();
+    let fel = law.hertz_k * sqrt_rd * delta;
+    let arm_i = ri - 0.5 * delta;
+    let arm_j = rj - 0.5 * delta;
+    let mut fnorm = fel;
+    let mut ft_i = [0.0; 3];
+    let mut tdir = [0.0; 3];
+    if VISCOUS || FRICTION {
+        let mut vrel = sub(bj.v, bi.v);
+        if FRICTION {
+            let wi = bi.w;
+            let wj = bj.w;
+            vrel = sub(
+                vrel,
+                add(scale(cross(wj, nrm), arm_j), scale(cross(wi, nrm), arm_i)),
+            );
+        }
+        let vn = dot(vrel, nrm);
+        if VISCOUS {
+            let m_eff = 1.0 / (bi.inv_m + bj.inv_m);
+            let kn = 2.0 * law.e_star * sqrt_rd;
+            fnorm = (fnorm - law.damping_c * (m_eff * kn).sqrt() * vn).max(0.0);
+        }
+        if FRICTION {
+            let vt = sub(vrel, scale(nrm, vn));
+            let s = rotate_history(*shear, nrm);
+            let s = axpy(s, dt, vt);
+            let kt = 8.0 * law.g_star * sqrt_rd;
+            let (f, s) = coulomb(s, kt, law.friction * fel);
+            *shear = s;
+            ft_i = f;
+            tdir = cross(nrm, ft_i);
+        }
+    }
+    Some(Contact {
+        force: axpy(ft_i, -fnorm, nrm),
+        torque_dir: tdir,
+        arm_i,
+        arm_j,
+        normal_force: fnorm,
+        overlap: delta,
+    })
+}
