@@ -7,7 +7,7 @@
 //! Builds `scenes::peer_oedometer(857)` (or 20000 with argument `b`), warms it up for 2 000
 //! steps, then runs 3 000 steps on one thread (arguments: scene, warm-up steps, measured steps, threads). Prints a
 //! fingerprint of the final state (platen force, sum of positions, touching pairs) so that
-//! two builds can be compared.
+//! two builds can be compared. `SKIN_FACTOR=0.05` overrides the Verlet skin factor.
 
 use dembreak::scenes;
 
@@ -25,6 +25,13 @@ fn main() {
         .build()
         .unwrap();
     let mut w = scenes::peer_oedometer(n).unwrap();
+    if let Some(skin) = std::env::var("SKIN_FACTOR")
+        .ok()
+        .and_then(|s| s.parse().ok())
+    {
+        w.params.skin_factor = skin;
+        w.rebuild_neighbours();
+    }
     pool.install(|| w.run(warm)).unwrap();
     let t = std::time::Instant::now();
     pool.install(|| w.run(steps)).unwrap();

@@ -176,7 +176,8 @@ impl Wall {
     pub fn may_touch(&self, x: Vec3, r: f64, margin: f64) -> bool {
         match self.shape {
             WallShape::Plane { point, normal } => {
-                !(math::dot(math::sub(x, point), normal) >= r + margin)
+                let d = math::dot(math::sub(x, point), normal);
+                d < r + margin || d.is_nan()
             }
             WallShape::CylinderInside {
                 center_x,

@@ -86,6 +86,43 @@ pub(crate) struct Acc {
     pub t: Vec3,
 }
 
+/// Contact-law constants of one listed pair, computed at each neighbour-list build from
+/// R* = r_i r_j / (r_i + r_j) and m* = 1 / (1/m_i + 1/m_j) (integration masses), so that the
+/// force evaluation needs no division beyond the unit normal's:
+/// - `hertz` = (4/3) E* sqrt(R*), N/m^(3/2): Fn = hertz delta^(3/2), kt = (6 G*/E*) hertz
+///   delta^(1/2) (= 8 G* sqrt(R* delta));
+/// - `damp` = c sqrt(2 E* m* sqrt(R*)), kg/(s m^(1/4)): gamma_n = c sqrt(m* kn') = damp
+///   delta^(1/4), kn' = 2 E* sqrt(R* delta).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct PairConst {
+    pub hertz: f64,
+    pub damp: f64,
+}
+
+impl PairConst {
+    /// The constants of spheres of radii `ri`, `rj` (m) and inverse masses `inv_mi`, `inv_mj`
+    /// (1/kg).
+    pub fn new(law: &ContactLaw, ri: f64, rj: f64, inv_mi: f64, inv_mj: f64) -> Self {
+        let r_eff = ri * rj / (ri + rj);
+        let m_eff = 1.0 / (inv_mi + inv_mj);
+        Self {
+            hertz: law.hertz_k * r_eff.sqrt(),
+            damp: law.damping_c * (2.0 * law.e_star * m_eff * r_eff.sqrt()).sqrt(),
+        }
+    }
+}
+
+/// The scene-wide inputs of a pair evaluation.
+#[derive(Clone, Copy, Debug)]
+struct Kernel {
+    /// Grain–grain friction coefficient.
+    friction: f64,
+    /// 6 G*/E* = kt / (hertz delta^(1/2)).
+    kt_per_hertz: f64,
+    /// Time step for the tangential displacement increment, s.
+    dt: f64,
+}
+
 /// How the pairs are split between parallel tasks (see the module documentation); rebuilt
 /// when the neighbour list, the number of particles or the number of segments changes.
 #[derive(Clone, Debug, Default)]
@@ -133,8 +170,13 @@ impl Segments {
         let mut ends_in = Vec::new();
         for q in 0..s {
             let end = self.bounds[q + 1];
-            for k in self.pair_bounds[q]..self.pair_bounds[q + 1] {
-                let j = (keys[k] & 0xffff_ffff) as usize;
+            let (kb, ke) = (self.pair_bounds[q], self.pair_bounds[q + 1]);
+            for (k, &key) in keys[kb..ke]
+                .iter()
+                .enumerate()
+                .map(|(e, key)| (kb + e, key))
+            {
+                let j = (key & 0xffff_ffff) as usize;
                 if j >= end {
                     self.cross.push(k as u32);
                     ends_in.push(self.bounds.partition_point(|&b| b <= j) - 1);
@@ -190,14 +232,15 @@ fn released(release: &[(usize, f64)], k: usize) -> Option<f64> {
         .map(|q| release[q].1)
 }
 
-/// Evaluates pair `k` = (i, j) (indices into `b`) with its history `shear`; with `RELEASE`,
-/// a released sibling pair is frictionless with its allowance and its history is cleared.
+/// Evaluates pair `k` = (i, j) (indices into `b`, constants `pk`) with its history `shear`;
+/// with `RELEASE`, a released sibling pair is frictionless with its allowance and its history
+/// is cleared.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn eval_pair<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
     b: &[Body],
-    law: &ContactLaw,
-    dt: f64,
+    kern: &Kernel,
+    pk: &PairConst,
     release: &[(usize, f64)],
     k: usize,
     i: usize,
@@ -210,13 +253,13 @@ fn eval_pair<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
             if FRICTION {
                 *shear = [0.0; 3];
             }
-            return pair_force::<false, VISCOUS>(b, law, dt, i, j, &mut dummy, allowance);
+            return pair_force::<false, VISCOUS>(b, kern, pk, i, j, &mut dummy, allowance);
         }
     }
     if FRICTION {
-        pair_force::<true, VISCOUS>(b, law, dt, i, j, shear, 0.0)
+        pair_force::<true, VISCOUS>(b, kern, pk, i, j, shear, 0.0)
     } else {
-        pair_force::<false, VISCOUS>(b, law, dt, i, j, &mut dummy, 0.0)
+        pair_force::<false, VISCOUS>(b, kern, pk, i, j, &mut dummy, 0.0)
     }
 }
 
@@ -238,29 +281,30 @@ fn add_to_j<const FRICTION: bool>(acc: &mut Acc, c: &Contact) {
     }
 }
 
-/// Evaluates the pairs `keys` (pair indices from `k0`) whose particles all lie in `b` (slots
-/// from `base`), writing their records and history and adding them to `acc` (same slots as
-/// `b`).
+/// Evaluates the pairs `keys` (pair indices from `k0`, constants `pk`) whose particles all lie
+/// in `b` (slots from `base`), writing their records and history and adding them to `acc`
+/// (same slots as `b`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn scatter_run<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
     b: &[Body],
     acc: &mut [Acc],
     base: usize,
-    law: &ContactLaw,
-    dt: f64,
+    kern: &Kernel,
     release: &[(usize, f64)],
     k0: usize,
     keys: &[u64],
+    pk: &[PairConst],
     out: &mut [PairForce],
     shear: &mut [Vec3],
 ) {
     let mut dummy = [0.0; 3];
-    for (kl, (&key, o)) in keys.iter().zip(out.iter_mut()).enumerate() {
+    let pk = &pk[..keys.len()];
+    for (kl, ((&key, pk), o)) in keys.iter().zip(pk).zip(out.iter_mut()).enumerate() {
         let i = (key >> 32) as usize - base;
         let j = (key & 0xffff_ffff) as usize - base;
         let s = if FRICTION { &mut shear[kl] } else { &mut dummy };
-        match eval_pair::<FRICTION, VISCOUS, RELEASE>(b, law, dt, release, k0 + kl, i, j, s) {
+        match eval_pair::<FRICTION, VISCOUS, RELEASE>(b, kern, pk, release, k0 + kl, i, j, s) {
             Some(c) => {
                 *o = c.record();
                 add_to_i::<FRICTION>(&mut acc[i], &c);
@@ -379,6 +423,22 @@ impl World {
         self.release.retain(|r| r.ramp > 0.0 || r.allowance > 0.0);
     }
 
+    /// Recomputes the per-pair constants after a neighbour-list build or a change of the
+    /// contact law.
+    fn update_pair_consts(&mut self) {
+        if self.pair_k_stamp == Some((self.list_version, self.law)) {
+            return;
+        }
+        let p = &self.particles;
+        let law = self.law;
+        self.pair_k.clear();
+        self.pair_k.extend(self.pairs.keys.iter().map(|&key| {
+            let (i, j) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
+            PairConst::new(&law, p.radius[i], p.radius[j], p.inv_mass[i], p.inv_mass[j])
+        }));
+        self.pair_k_stamp = Some((self.list_version, law));
+    }
+
     /// Evaluates every listed pair, writes its record and history, and adds its force and
     /// torques to the accumulators of its particles.
     // Not inlined: one call per step, and profiles show the stage by name.
@@ -391,8 +451,13 @@ impl World {
             .max(1);
         self.segments
             .plan(&self.pairs.keys, n, want, self.list_version);
-        let law = self.law;
-        let dt = self.dt;
+        self.update_pair_consts();
+        let kern = Kernel {
+            friction: self.law.friction,
+            kt_per_hertz: 8.0 * self.law.g_star / self.law.hertz_k,
+            dt: self.dt,
+        };
+        let pair_k = &self.pair_k[..];
         let release = &self.release_pairs[..];
         let keys = &self.pairs.keys[..];
         let bodies = &self.bodies[..];
@@ -406,11 +471,11 @@ impl World {
                 bodies,
                 &mut self.acc,
                 0,
-                &law,
-                dt,
+                &kern,
                 release,
                 0,
                 keys,
+                pair_k,
                 &mut self.pairs.out,
                 &mut self.pairs.shear,
             );
@@ -428,7 +493,7 @@ impl World {
                 .into_par_iter()
                 .zip(outs)
                 .enumerate()
-                .for_each(|(q, (shear, out))| {
+                .for_each(move |(q, (shear, out))| {
                     let kb = pair_bounds[q];
                     let mut dummy = [0.0; 3];
                     for (c, o) in cross[cross_bounds[q]..cross_bounds[q + 1]].iter().zip(out) {
@@ -441,7 +506,7 @@ impl World {
                             &mut dummy
                         };
                         *o = eval_pair::<FRICTION, VISCOUS, RELEASE>(
-                            bodies, &law, dt, release, k, i, j, s,
+                            bodies, &kern, &pair_k[k], release, k, i, j, s,
                         );
                     }
                 });
@@ -456,7 +521,7 @@ impl World {
             .zip(outs)
             .zip(shears)
             .enumerate()
-            .for_each(|(q, ((acc, out), shear))| {
+            .for_each(move |(q, ((acc, out), shear))| {
                 let (base, end) = (seg.bounds[q], seg.bounds[q + 1]);
                 let (kb, ke) = (seg.pair_bounds[q], seg.pair_bounds[q + 1]);
                 let b = &bodies[base..end];
@@ -482,11 +547,11 @@ impl World {
                         b,
                         acc,
                         base,
-                        &law,
-                        dt,
+                        &kern,
                         release,
                         k,
                         &keys[k..ck],
+                        &pair_k[k..ck],
                         &mut out[a..z],
                         s,
                     );
@@ -508,11 +573,11 @@ impl World {
                     b,
                     acc,
                     base,
-                    &law,
-                    dt,
+                    &kern,
                     release,
                     k,
                     &keys[k..ke],
+                    &pair_k[k..ke],
                     &mut out[a..z],
                     s,
                 );
@@ -659,72 +724,75 @@ impl World {
             .zip(self.flags.par_iter_mut())
             .with_min_len(MIN_CHUNKS_PER_TASK)
             .enumerate()
-            .for_each(|(c, (((((((fs, ts), vs), ws), accs), wsh), wacc), flag))| {
-                let base = c * PARTICLE_CHUNK;
-                let m = fs.len();
-                let bs = &bodies[base..base + m];
-                for (wi, (wall, aw)) in walls.iter().zip(wacc.iter_mut()).enumerate() {
-                    let e = c * n_walls + wi;
-                    let list = &cand[cand_start[e] as usize..cand_start[e + 1] as usize];
-                    wall_contacts::<FRICTION, VISCOUS>(
-                        wall,
-                        wi,
-                        fric_slot[wi],
-                        stride,
-                        list,
-                        base,
-                        &law,
-                        pair_dt,
-                        bs,
-                        accs,
-                        wsh,
-                        aw,
-                        flag,
-                    );
-                }
-                let range = base..base + m;
-                let (mass, inv_mass, inv_inertia) = (
-                    &mass[range.clone()],
-                    &inv_mass[range.clone()],
-                    &inv_inertia[range],
-                );
-                let (ts, vs, ws, accs) = (&mut ts[..m], &mut vs[..m], &mut ws[..m], &accs[..m]);
-                for k in 0..m {
-                    let mut f = accs[k].f;
-                    let mut t = accs[k].t;
-                    let v = bs[k].v;
-                    let w = bs[k].w;
-                    if GRAV {
-                        f = axpy(f, mass[k], g);
+            .for_each(
+                move |(c, (((((((fs, ts), vs), ws), accs), wsh), wacc), flag))| {
+                    let base = c * PARTICLE_CHUNK;
+                    let m = fs.len();
+                    let bs = &bodies[base..base + m];
+                    for (wi, (wall, aw)) in walls.iter().zip(wacc.iter_mut()).enumerate() {
+                        let e = c * n_walls + wi;
+                        let list = &cand[cand_start[e] as usize..cand_start[e + 1] as usize];
+                        wall_contacts::<FRICTION, VISCOUS>(
+                            wall,
+                            wi,
+                            fric_slot[wi],
+                            stride,
+                            list,
+                            base,
+                            &law,
+                            pair_dt,
+                            bs,
+                            accs,
+                            wsh,
+                            aw,
+                            flag,
+                        );
                     }
-                    if DAMP {
-                        for d in 0..3 {
-                            f[d] -= alpha * f[d].abs() * sign(v[d]);
-                            t[d] -= alpha * t[d].abs() * sign(w[d]);
+                    let range = base..base + m;
+                    let (mass, inv_mass, inv_inertia) = (
+                        &mass[range.clone()],
+                        &inv_mass[range.clone()],
+                        &inv_inertia[range],
+                    );
+                    let (ts, vs, ws, accs) = (&mut ts[..m], &mut vs[..m], &mut ws[..m], &accs[..m]);
+                    for k in 0..m {
+                        let mut f = accs[k].f;
+                        let mut t = accs[k].t;
+                        let v = bs[k].v;
+                        let w = bs[k].w;
+                        if GRAV {
+                            f = axpy(f, mass[k], g);
+                        }
+                        if DAMP {
+                            for d in 0..3 {
+                                f[d] -= alpha * f[d].abs() * sign(v[d]);
+                                t[d] -= alpha * t[d].abs() * sign(w[d]);
+                            }
+                        }
+                        fs[k] = f;
+                        ts[k] = t;
+                        let vn = axpy(v, h * inv_mass[k], f);
+                        let wn = axpy(w, h * inv_inertia[k], t);
+                        vs[k] = vn;
+                        ws[k] = wn;
+                        // A non-finite force or torque makes the new velocity or spin non-finite
+                        // (v + (h/m) F with finite h/m, also for h = 0), and a sum of finite
+                        // values of physical size stays finite: one test covers all five vectors.
+                        let x = bs[k].x;
+                        let probe = (vn[0] + vn[1] + vn[2])
+                            + (wn[0] + wn[1] + wn[2])
+                            + (x[0] + x[1] + x[2]);
+                        let i = base + k;
+                        if !probe.is_finite() && (flag.kind == 0 || i < flag.slot) {
+                            *flag = ChunkFlag {
+                                slot: i,
+                                kind: 1,
+                                wall: 0,
+                            };
                         }
                     }
-                    fs[k] = f;
-                    ts[k] = t;
-                    let vn = axpy(v, h * inv_mass[k], f);
-                    let wn = axpy(w, h * inv_inertia[k], t);
-                    vs[k] = vn;
-                    ws[k] = wn;
-                    // A non-finite force or torque makes the new velocity or spin non-finite
-                    // (v + (h/m) F with finite h/m, also for h = 0), and a sum of finite
-                    // values of physical size stays finite: one test covers all five vectors.
-                    let x = bs[k].x;
-                    let probe =
-                        (vn[0] + vn[1] + vn[2]) + (wn[0] + wn[1] + wn[2]) + (x[0] + x[1] + x[2]);
-                    let i = base + k;
-                    if !probe.is_finite() && (flag.kind == 0 || i < flag.slot) {
-                        *flag = ChunkFlag {
-                            slot: i,
-                            kind: 1,
-                            wall: 0,
-                        };
-                    }
-                }
-            });
+                },
+            );
         for (wi, wall) in self.walls.iter_mut().enumerate() {
             let mut f = [0.0; 3];
             let mut m = [0.0; 3];
@@ -772,8 +840,9 @@ pub(super) fn sign(x: f64) -> f64 {
     }
 }
 
-/// Projects a tangential history vector onto the plane normal to `n`, keeping its length
-/// (the contact plane rotates with the grains).
+/// Projects a tangential history vector onto the plane normal to the unit vector `n`,
+/// keeping its length (the contact plane rotates with the grains): s' = (s - n (s·n))
+/// sqrt(|s|^2 / (|s|^2 - (s·n)^2)).
 #[inline(always)]
 fn rotate_history(s: Vec3, n: Vec3) -> Vec3 {
     let sn = dot(s, n);
@@ -782,7 +851,7 @@ fn rotate_history(s: Vec3, n: Vec3) -> Vec3 {
     }
     let old = norm2(s);
     let s2 = sub(s, scale(n, sn));
-    let new = norm2(s2);
+    let new = old - sn * sn;
     if new > 0.0 {
         scale(s2, (old / new).sqrt())
     } else {
@@ -807,14 +876,22 @@ fn coulomb(s: Vec3, kt: f64, cap: f64) -> (Vec3, Vec3) {
     }
 }
 
-/// Hertz–Mindlin contact of spheres `i` < `j` of `b`, acting on the overlap minus
-/// `allowance` (m); `None` when they do not touch. Updates the tangential history `shear`
-/// (displacement of j relative to i at the contact, m; cleared when not touching).
+/// Hertz–Mindlin contact of spheres `i` < `j` of `b` with pair constants `pk`, acting on the
+/// overlap minus `allowance` (m); `None` when they do not touch. Updates the tangential
+/// history `shear` (displacement of j relative to i at the contact, m; cleared when not
+/// touching).
+///
+/// With n the unit normal from i to j, delta = r_i + r_j - |x_j - x_i| - allowance:
+/// Fn = max(hertz delta^(3/2) - damp delta^(1/4) v_n, 0), v_n = (v_j - v_i)·n; the tangential
+/// velocity of j relative to i at the contact point is
+/// v_t = (v_j - v_i) - n v_n - (a_i w_i + a_j w_j) × n, with arms a = r - delta/2; the history
+/// is rotated into the contact plane, incremented by v_t dt and capped by Coulomb
+/// (|kt s| <= mu hertz delta^(3/2)). The force on i is kt s - Fn n.
 #[inline(always)]
 fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
     b: &[Body],
-    law: &ContactLaw,
-    dt: f64,
+    kern: &Kernel,
+    pk: &PairConst,
     i: usize,
     j: usize,
     shear: &mut Vec3,
@@ -823,8 +900,7 @@ fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
     let (bi, bj) = (&b[i], &b[j]);
     let d = sub(bj.x, bi.x);
     let dist2 = norm2(d);
-    let ri = bi.r;
-    let rj = bj.r;
+    let (ri, rj) = (bi.r, bj.r);
     let sum = ri + rj;
     if dist2 >= sum * sum {
         if FRICTION {
@@ -833,7 +909,6 @@ fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
         return None;
     }
     let dist = dist2.sqrt();
-    let nrm = scale(d, 1.0 / dist);
     let delta = sum - dist - allowance;
     if delta <= 0.0 {
         if FRICTION {
@@ -841,36 +916,26 @@ fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
         }
         return None;
     }
-    let r_eff = ri * rj / sum;
-    let sqrt_rd = (r_eff * delta).sqrt();
-    let fel = law.hertz_k * sqrt_rd * delta;
+    let nrm = scale(d, 1.0 / dist);
+    let sqrt_d = delta.sqrt();
+    let fel = pk.hertz * sqrt_d * delta;
     let arm_i = ri - 0.5 * delta;
     let arm_j = rj - 0.5 * delta;
     let mut fnorm = fel;
     let mut ft_i = [0.0; 3];
     let mut tdir = [0.0; 3];
     if VISCOUS || FRICTION {
-        let mut vrel = sub(bj.v, bi.v);
-        if FRICTION {
-            let wi = bi.w;
-            let wj = bj.w;
-            vrel = sub(
-                vrel,
-                add(scale(cross(wj, nrm), arm_j), scale(cross(wi, nrm), arm_i)),
-            );
-        }
-        let vn = dot(vrel, nrm);
+        let dv = sub(bj.v, bi.v);
+        let vn = dot(dv, nrm);
         if VISCOUS {
-            let m_eff = 1.0 / (bi.inv_m + bj.inv_m);
-            let kn = 2.0 * law.e_star * sqrt_rd;
-            fnorm = (fnorm - law.damping_c * (m_eff * kn).sqrt() * vn).max(0.0);
+            fnorm = (fel - pk.damp * sqrt_d.sqrt() * vn).max(0.0);
         }
         if FRICTION {
-            let vt = sub(vrel, scale(nrm, vn));
-            let s = rotate_history(*shear, nrm);
-            let s = axpy(s, dt, vt);
-            let kt = 8.0 * law.g_star * sqrt_rd;
-            let (f, s) = coulomb(s, kt, law.friction * fel);
+            let spin = cross(axpy(scale(bi.w, arm_i), arm_j, bj.w), nrm);
+            let vt = sub(axpy(dv, -vn, nrm), spin);
+            let s = axpy(rotate_history(*shear, nrm), kern.dt, vt);
+            let kt = kern.kt_per_hertz * pk.hertz * sqrt_d;
+            let (f, s) = coulomb(s, kt, kern.friction * fel);
             *shear = s;
             ft_i = f;
             tdir = cross(nrm, ft_i);
@@ -884,4 +949,147 @@ fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
         normal_force: fnorm,
         overlap: delta,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::particles::NewParticle;
+    use crate::dynamics::{IntegrationParameters, Material};
+    use rand::{Rng, SeedableRng};
+
+    /// Lattice spacing of the test packing, m.
+    const H: f64 = 1.97e-3;
+
+    /// 16 × 16 × 20 = 5120 polydisperse frictional, damped spheres (radius 0.975 to 1 mm) on a
+    /// jittered cubic lattice of spacing `H`, so that about half the neighbours overlap (by up
+    /// to 30 um), with random velocities and spins; gravity if asked.
+    fn packed_world(walls: Vec<Wall>, gravity: bool) -> World {
+        let material = Material {
+            friction: 0.5,
+            restitution: Some(0.5),
+            ..Material::default()
+        };
+        let params = IntegrationParameters {
+            gravity: gravity.then_some([0.0, 0.0, -9.81]),
+            ..IntegrationParameters::default()
+        };
+        let mut w = World::new(material, params, walls).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut ps = Vec::new();
+        for a in 0..16 {
+            for b in 0..16 {
+                for c in 0..20 {
+                    let jitter = [0, 1, 2].map(|_| rng.gen_range(-1e-5..1e-5));
+                    let x = add([a as f64, b as f64, c as f64 + 0.6].map(|q| H * q), jitter);
+                    let mut p = NewParticle::at_rest(x, 1e-3 * rng.gen_range(0.975..1.0));
+                    p.velocity = [0, 1, 2].map(|_| rng.gen_range(-0.05..0.05));
+                    p.omega = [0, 1, 2].map(|_| rng.gen_range(-50.0..50.0));
+                    ps.push(p);
+                }
+            }
+        }
+        w.add_particles(&ps);
+        w.compute_forces().unwrap();
+        w
+    }
+
+    fn in_pool(w: &mut World, threads: usize, steps: u64) {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| w.run(steps)).unwrap();
+    }
+
+    fn bits(v: &[Vec3]) -> Vec<[u64; 3]> {
+        v.iter().map(|x| x.map(f64::to_bits)).collect()
+    }
+
+    /// The scatter sums equal, bit for bit, the per-particle sums of the pair records taken in
+    /// ascending pair order through the incidence lists (no walls, no body forces, `dt` = 0),
+    /// whether the pass ran on one segment or on several.
+    #[test]
+    fn scatter_equals_ordered_sum_of_records() {
+        for threads in [1, 4] {
+            let mut w = packed_world(Vec::new(), false);
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| w.compute_forces()).unwrap();
+            assert_eq!(
+                w.segments.count(),
+                threads,
+                "segments for {threads} threads"
+            );
+            if threads > 1 {
+                assert!(!w.segments.cross.is_empty(), "no cross pair to test");
+            }
+            let touching = w.pairs.n_touching();
+            assert!(touching > w.particles.len(), "only {touching} contacts");
+            let pr = &w.pairs;
+            for i in 0..w.particles.len() {
+                let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
+                let r = w.particles.radius[i];
+                let e = &pr.incidence
+                    [pr.incidence_start[i] as usize..pr.incidence_start[i + 1] as usize];
+                for &e in e {
+                    let o = &pr.out[(e >> 1) as usize];
+                    if e & 1 == 0 {
+                        f = add(f, o.force);
+                    } else {
+                        f = sub(f, o.force);
+                    }
+                    t = axpy(t, o.arm(r), o.torque_dir);
+                }
+                assert_eq!(
+                    bits(&[f, t]),
+                    bits(&[w.particles.force[i], w.particles.torque[i]])
+                );
+            }
+        }
+    }
+
+    /// With walls (one frictional) and gravity, 1, 3 and 4 threads give bitwise identical
+    /// trajectories over 100 steps.
+    #[test]
+    fn segments_do_not_change_results() {
+        // Each wall slightly overlaps the outermost spheres: bottom, top, a side plane and a
+        // cylinder around the lattice (corner column at 15/sqrt(2) H from the axis).
+        let c = 7.5 * H;
+        let walls = vec![
+            Wall::plane([0.0, 0.0, 0.6 * H - 0.98e-3], [0.0, 0.0, 1.0]).with_friction(0.3),
+            Wall::plane([0.0, 0.0, 19.6 * H + 0.98e-3], [0.0, 0.0, -1.0]),
+            Wall::plane([-0.98e-3, 0.0, 0.0], [1.0, 0.0, 0.0]),
+            Wall::cylinder(c, c, c * 2f64.sqrt() + 0.99e-3),
+        ];
+        let base = packed_world(walls, true);
+        let mut runs = Vec::new();
+        for threads in [1, 3, 4] {
+            let mut w = base.clone();
+            in_pool(&mut w, threads, 100);
+            assert_eq!(w.segments.count(), threads);
+            runs.push(w);
+        }
+        let a = &runs[0];
+        assert!(
+            a.walls.iter().all(|w| w.n_contacts > 0),
+            "a wall has no contact"
+        );
+        for b in &runs[1..] {
+            let (pa, pb) = (&a.particles, &b.particles);
+            assert!(bits(&pa.position) == bits(&pb.position));
+            assert!(bits(&pa.velocity) == bits(&pb.velocity));
+            assert!(bits(&pa.omega) == bits(&pb.omega));
+            assert!(bits(&pa.force) == bits(&pb.force));
+            assert!(bits(&pa.torque) == bits(&pb.torque));
+            assert!(bits(&a.pairs.shear) == bits(&b.pairs.shear));
+            assert!(bits(&a.wall_shear) == bits(&b.wall_shear));
+            assert!(a.pairs.out == b.pairs.out);
+            for (wa, wb) in a.walls.iter().zip(&b.walls) {
+                assert!(bits(&[wa.force, wa.moment]) == bits(&[wb.force, wb.moment]));
+            }
+        }
+    }
 }

@@ -18,7 +18,7 @@
 //! kernels are monomorphised on friction, viscous damping, local damping and gravity.
 
 use super::error::StepError;
-use super::force_pass::{sign, Acc, Body, Segments};
+use super::force_pass::{sign, Acc, Body, PairConst, Segments};
 use crate::counters::Counters;
 use crate::dynamics::contact_law::ContactLaw;
 use crate::dynamics::particles::NewParticle;
@@ -145,6 +145,9 @@ pub struct World {
     pub(super) bodies: Vec<Body>,
     /// Pair force and torque sums of each particle (cleared by the first half kick).
     pub(super) acc: Vec<Acc>,
+    /// Contact-law constants of each listed pair, and the (list version, law) they are for.
+    pub(super) pair_k: Vec<PairConst>,
+    pub(super) pair_k_stamp: Option<(u64, ContactLaw)>,
     needs_rebuild: bool,
     max_disp2: f64,
     key_scratch: Vec<u64>,
@@ -198,6 +201,8 @@ impl World {
             segments: Segments::default(),
             bodies: Vec::new(),
             acc: Vec::new(),
+            pair_k: Vec::new(),
+            pair_k_stamp: None,
             needs_rebuild: true,
             max_disp2: 0.0,
             key_scratch: Vec::new(),
@@ -397,11 +402,10 @@ impl World {
             || self.max_disp2 > half_skin * half_skin
             || self.pairs.incidence_start.len() != self.particles.len() + 1
             || self.walls.len() != self.wall_ref.len()
-            || self
-                .walls
-                .iter()
-                .zip(&self.wall_ref)
-                .any(|(w, r)| !(w.shift_from(r) <= half_skin))
+            || self.walls.iter().zip(&self.wall_ref).any(|(w, r)| {
+                let shift = w.shift_from(r);
+                shift > half_skin || shift.is_nan()
+            })
     }
 
     /// Evaluates forces at the current positions without moving anything (used after
@@ -517,7 +521,7 @@ impl World {
             .zip(self.disp_partial.par_iter_mut())
             .with_min_len(MIN_CHUNKS_PER_TASK)
             .enumerate()
-            .for_each(|(c, (((xs, bs), accs), dmax))| {
+            .for_each(move |(c, (((xs, bs), accs), dmax))| {
                 let base = c * PARTICLE_CHUNK;
                 let m = xs.len();
                 let range = base..base + m;
@@ -527,7 +531,8 @@ impl World {
                     &inv_inertia[range.clone()],
                 );
                 let (force, torque) = (&force[range.clone()], &torque[range.clone()]);
-                let (vs, ws) = (&velocity[range.clone()], &omega[range]);
+                let (vs, ws) = (&velocity[range.clone()], &omega[range.clone()]);
+                let refs = if has_ref { &ref_pos[range] } else { &[][..] };
                 let (bs, accs) = (&mut bs[..m], &mut accs[..m]);
                 let mut dm = 0.0f64;
                 for k in 0..m {
@@ -546,7 +551,12 @@ impl World {
                     };
                     accs[k] = Acc::default();
                     if has_ref {
-                        dm = dm.max(norm2(sub(x, ref_pos[base + k])));
+                        // Like f64::max, a NaN displacement is ignored here (a NaN position is
+                        // reported by the force pass).
+                        let d2 = norm2(sub(x, refs[k]));
+                        if d2 > dm {
+                            dm = d2;
+                        }
                     }
                 }
                 *dmax = dm;
