@@ -331,7 +331,7 @@ impl Simulation {
     /// Replaces the given particles by their fragments.
     fn break_particles(&mut self, broken: &[(usize, [f64; 3], f64)]) {
         let b = self.config.breakage.clone();
-        let w = self.weibull.clone().expect("breakage on");
+        let w = self.weibull.expect("breakage on");
         let seed = self.config.seed;
         let p = &self.world.particles;
         let mut keep = vec![true; p.len()];
