@@ -1,0 +1,122 @@
+//! The worst case of the sibling-overlap release: a grain broken while squeezed among its
+//! neighbours in a packing under about 13 MPa. With the ramped, force-capped release no grain
+//! leaves the oedometer or turns non-finite, the kinetic energy stays below the bound derived
+//! below, and it decays. Released at once, the same breakage launches the fragments.
+
+use dembreak::breakage::{fragment_particles, principal_stresses, sibling_overlap, ParentGrain};
+use dembreak::math::{norm, sub};
+use dembreak::pipeline::world::SiblingRelease;
+use dembreak::pipeline::World;
+use dembreak::scenes::peer_oedometer;
+
+/// The peer packing pressed to about 13 MPa, platen then held, local damping 0.7.
+fn squeezed() -> World {
+    let mut w = peer_oedometer(857).unwrap();
+    w.run(50_000).unwrap();
+    w.walls[1].velocity = [0.0; 3];
+    let mut p = w.params.clone();
+    p.local_damping = 0.7;
+    w.set_params(p).unwrap();
+    w.run(2_000).unwrap();
+    w
+}
+
+/// Breaks the most loaded grain of the packing's core; returns the world, the bound on the
+/// kinetic energy the breakage may inject (J) and the parent's radius.
+fn break_worst(mut w: World, ramp: bool) -> (World, f64, f64) {
+    let loads = w.particle_loads();
+    let p = &w.particles;
+    let centre = [0.0, 0.0, 0.01];
+    let slot = (0..p.len())
+        .filter(|&k| norm(sub(p.position[k], centre)) < 5e-3)
+        .max_by(|&a, &b| loads.fmax[a].total_cmp(&loads.fmax[b]))
+        .unwrap();
+    let fmax = loads.fmax[slot];
+    let pr = principal_stresses(loads.stress[slot]);
+    let parent = ParentGrain::from_set(p, slot);
+    // Elastic energy of the parent's own contacts (the fragments can at most inherit it).
+    let mut e_parent = 0.0;
+    for k in 0..w.pairs.len() {
+        let (i, j) = (w.pairs.i(k), w.pairs.j(k));
+        let o = &w.pairs.out[k];
+        if (i == slot || j == slot) && o.overlap > 0.0 {
+            let r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+            e_parent += w.law.hertz_energy(r_eff, o.overlap);
+        }
+    }
+    let overlap = sibling_overlap(parent.radius);
+    let next = p.next_id;
+    let frags = fragment_particles(&parent, pr.directions[2], [f64::INFINITY; 2]);
+    let mut keep = vec![true; p.len()];
+    keep[slot] = false;
+    w.modify_particles(Some(&keep), &frags);
+    if ramp {
+        w.release
+            .push(SiblingRelease::new(next, next + 1, overlap, 1000, fmax));
+    }
+    // Bound: the sibling contact does at most F_cap × delta0 of work, plus the elastic energy
+    // of the parent's contacts, plus the kinetic energy already there.
+    let bound = w.particles.kinetic_energy() + e_parent + fmax * overlap;
+    (w, bound, parent.radius)
+}
+
+fn inside(w: &World) -> bool {
+    let top = -w.walls[1].offset();
+    (0..w.particles.len()).all(|k| {
+        let x = w.particles.position[k];
+        x.iter().all(|c| c.is_finite())
+            && (x[0] * x[0] + x[1] * x[1]).sqrt() < 0.01
+            && x[2] > 0.0
+            && x[2] < top
+    })
+}
+
+/// Runs 10 000 steps after the breakage (sampled every 10 steps for the first 1000),
+/// checking containment; returns (peak KE, late KE, largest speed, failure).
+fn follow(w: &mut World) -> (f64, f64, f64, Option<String>) {
+    let mut peak = 0.0f64;
+    let mut late = 0.0f64;
+    let mut max_speed = 0.0f64;
+    for block in 0..136 {
+        let n = if block < 100 { 10 } else { 250 };
+        if let Err(e) = w.run(n) {
+            return (peak, late, max_speed, Some(e.to_string()));
+        }
+        assert!(inside(w), "a grain left the oedometer undetected");
+        let ke = w.particles.kinetic_energy();
+        peak = peak.max(ke);
+        if block >= 132 {
+            late = late.max(ke);
+        }
+        for v in &w.particles.velocity {
+            max_speed = max_speed.max(norm(*v));
+        }
+    }
+    (peak, late, max_speed, None)
+}
+
+#[test]
+fn release_of_a_squeezed_grain_is_bounded_and_decays() {
+    let base = squeezed();
+    let (mut w, bound, r) = break_worst(base.clone(), true);
+    let (peak, late, max_speed, failure) = follow(&mut w);
+    println!(
+        "ramped release: peak KE {peak:.3e} J, bound {bound:.3e} J, late KE {late:.3e} J, \
+         max speed {max_speed:.3} m/s, pairs still in release {}",
+        w.release.len()
+    );
+    assert!(failure.is_none(), "{failure:?}");
+    assert!(peak <= bound, "peak {peak} above bound {bound}");
+    assert!(
+        late < 0.2 * peak,
+        "kinetic energy does not decay: {late} vs {peak}"
+    );
+    // No grain moves more than a tenth of the fragment radius per step: no tunnelling.
+    assert!(max_speed * w.dt < 0.1 * r * 0.794);
+
+    // The same breakage with the overlap released at once.
+    let (mut w0, _, _) = break_worst(base, false);
+    let (peak0, _, _, failure0) = follow(&mut w0);
+    println!("no release: peak KE {peak0:.3e} J, failure {failure0:?}");
+    assert!(failure0.is_some() || peak0 > 20.0 * peak);
+}
