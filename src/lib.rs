@@ -11,12 +11,14 @@
 //! - [`breakage`]: stress tensor, breakage criteria, Weibull strengths and fragmentation;
 //! - [`oedometer`]: the paper's experiment (sample, servo loading, breakage procedure);
 //! - [`io`]: HDF5 output of a simulation (series, snapshots, crash-safe writes);
+//! - [`campaign`]: campaigns of simulations from YAML (expansion, runner, resume, status);
 //! - [`counters`]: timing of each stage.
 //!
 //! Units are SI throughout (m, kg, s, N, Pa).
 
 pub mod bench;
 pub mod breakage;
+pub mod campaign;
 pub mod counters;
 pub mod dynamics;
 pub mod geometry;

@@ -1,0 +1,629 @@
+//! Running a campaign: output folder, manifest, thread pools, one simulation's output and
+//! checkpoints, and resume.
+//!
+//! Files of a campaign folder `<out>/`:
+//! - `campaign.yaml`: a copy of the campaign file; `manifest.json`: the campaign hash and the
+//!   simulations ([`Manifest`]);
+//! - `<name>.h5` (+ `<name>.h5.d/` while it runs): the HDF5 output of each simulation
+//!   (`docs/hdf5-layout.md`);
+//! - `<name>.ckpt`: the checkpoint of an unfinished simulation, rewritten atomically after
+//!   every stage and removed when it ends;
+//! - `.dembreak.lock`: the process id of the run in progress.
+//!
+//! Order of the writes after each stage: the snapshot (if due), the main HDF5 file with the
+//! whole series, then the checkpoint. A SIGKILL at any moment therefore leaves a checkpoint
+//! that is at most one stage behind the HDF5 file; resuming rewrites the file's series from
+//! the checkpoint and runs the lost stage again, which reproduces it bit for bit (a snapshot
+//! of the same index is replaced by an identical one). The final snapshot is written before
+//! the status "done", and the checkpoint is removed only after consolidation, so a finished
+//! simulation is never run again.
+
+use super::expand::{Campaign, SimSpec};
+use super::progress::{Outcome, Progress};
+use crate::io::{self, RunInfo, SeriesRow, SimulationFile, Status};
+use crate::oedometer::snapshot::{series_row, snapshot};
+use crate::oedometer::{SceneConfig, Simulation, StageRecord, StopReason};
+use serde::{Deserialize, Serialize};
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+/// Name of the manifest in a campaign folder.
+pub const MANIFEST: &str = "manifest.json";
+/// Name of the copy of the campaign file in a campaign folder.
+pub const CAMPAIGN_COPY: &str = "campaign.yaml";
+/// Name of the lock file of a running campaign.
+pub const LOCK: &str = ".dembreak.lock";
+/// `format` of the manifest.
+pub const MANIFEST_FORMAT: &str = "dembreak-campaign";
+
+/// One simulation in the manifest.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ManifestSim {
+    /// Simulation name.
+    pub name: String,
+    /// Its HDF5 file, relative to the folder.
+    pub file: String,
+    /// Breakage criterion.
+    pub criterion: String,
+    /// Seed.
+    pub seed: u64,
+    /// Weibull modulus.
+    pub weibull_modulus: f64,
+    /// Largest target stress, Pa.
+    pub max_stress: f64,
+    /// Sweep values (dotted key path -> value).
+    pub sweep: serde_json::Map<String, serde_json::Value>,
+}
+
+/// `manifest.json` of a campaign folder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// `"dembreak-campaign"`.
+    pub format: String,
+    /// 1.
+    pub format_version: u32,
+    /// Campaign name.
+    pub name: String,
+    /// Hash of the canonical resolved campaign ([`Campaign::hash`]).
+    pub hash: String,
+    /// Version of dembreak that wrote it.
+    pub dembreak_version: String,
+    /// The simulations, in expansion order.
+    pub simulations: Vec<ManifestSim>,
+}
+
+impl Manifest {
+    /// The manifest of a campaign.
+    pub fn of(c: &Campaign) -> Self {
+        Self {
+            format: MANIFEST_FORMAT.into(),
+            format_version: 1,
+            name: c.name.clone(),
+            hash: c.hash(),
+            dembreak_version: io::DEMBREAK_VERSION.into(),
+            simulations: c.simulations.iter().map(manifest_sim).collect(),
+        }
+    }
+
+    /// Reads `<dir>/manifest.json`.
+    pub fn read(dir: &Path) -> Result<Self, String> {
+        let p = dir.join(MANIFEST);
+        let text = fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+    }
+}
+
+fn manifest_sim(s: &SimSpec) -> ManifestSim {
+    let sweep = s
+        .sweep
+        .iter()
+        .map(|(k, v)| {
+            (
+                k.clone(),
+                serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
+            )
+        })
+        .collect();
+    ManifestSim {
+        name: s.name.clone(),
+        file: format!("{}.h5", s.name),
+        criterion: s.criterion.name().into(),
+        seed: s.seed,
+        weibull_modulus: s.weibull_modulus,
+        max_stress: s.scene.stop.max_stress,
+        sweep,
+    }
+}
+
+/// Options of [`run_campaign`].
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Worker threads in all; 0 = all cores.
+    pub threads: usize,
+    /// Discard previous results in `out` (also those of a different campaign) and start over.
+    pub restart: bool,
+}
+
+/// How one simulation of a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimResult {
+    /// Simulation name.
+    pub name: String,
+    /// Outcome.
+    pub outcome: Outcome,
+    /// Its last recorded stage (None when skipped or nothing was recorded).
+    pub last: Option<StageRecord>,
+}
+
+/// What a campaign run did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSummary {
+    /// The output folder.
+    pub out: PathBuf,
+    /// One result per simulation, in expansion order.
+    pub results: Vec<SimResult>,
+}
+
+impl RunSummary {
+    /// Number of results matching `f`.
+    pub fn count(&self, f: impl Fn(&Outcome) -> bool) -> usize {
+        self.results.iter().filter(|r| f(&r.outcome)).count()
+    }
+
+    /// True when no simulation failed or stopped on an error.
+    pub fn all_ok(&self) -> bool {
+        self.count(|o| matches!(o, Outcome::Failed(_) | Outcome::Error(_))) == 0
+    }
+}
+
+/// The lock of a campaign folder: holds `<dir>/.dembreak.lock` (our process id) and removes it
+/// when dropped.
+pub struct FolderLock {
+    path: PathBuf,
+}
+
+/// Whether process `pid` is alive and a dembreak process (Linux `/proc`; elsewhere: alive
+/// unknown, taken as not running).
+pub fn dembreak_process_alive(pid: u32) -> bool {
+    match fs::read(format!("/proc/{pid}/cmdline")) {
+        Ok(cmd) => String::from_utf8_lossy(&cmd).contains("dembreak"),
+        Err(_) => false,
+    }
+}
+
+/// The process id in the lock file of `dir`, if a live dembreak process other than this one
+/// holds it.
+pub fn lock_holder(dir: &Path) -> Option<u32> {
+    let text = fs::read_to_string(dir.join(LOCK)).ok()?;
+    let pid: u32 = text.trim().parse().ok()?;
+    (pid != std::process::id() && dembreak_process_alive(pid)).then_some(pid)
+}
+
+impl FolderLock {
+    /// Takes the lock of `dir` (which must exist); refused while another live dembreak
+    /// process holds it. A stale lock (its process is gone, e.g. killed) is taken over.
+    pub fn acquire(dir: &Path) -> Result<Self, String> {
+        if let Some(pid) = lock_holder(dir) {
+            return Err(format!(
+                "{}: another dembreak process (pid {pid}) is running this campaign; wait for \
+                 it or stop it (if it is not dembreak, delete {})",
+                dir.display(),
+                dir.join(LOCK).display()
+            ));
+        }
+        let path = dir.join(LOCK);
+        crate::io_util::write_atomic(&path, format!("{}\n", std::process::id()).as_bytes())?;
+        Ok(Self { path })
+    }
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        let _ = fs::remove_file(&self.path);
+    }
+}
+
+/// The files of simulation `name` in `dir`: main HDF5 file, checkpoint.
+pub fn sim_paths(dir: &Path, name: &str) -> (PathBuf, PathBuf) {
+    (
+        dir.join(format!("{name}.h5")),
+        dir.join(format!("{name}.ckpt")),
+    )
+}
+
+/// Removes every file of simulation `name` in `dir` (main file, side folder, checkpoint and
+/// their temporaries).
+fn remove_sim_files(dir: &Path, name: &str) -> Result<(), String> {
+    let (h5, ck) = sim_paths(dir, name);
+    let side = dir.join(format!("{name}.h5.d"));
+    let rm = |p: &Path| -> Result<(), String> {
+        let r = if p.is_dir() {
+            fs::remove_dir_all(p)
+        } else if p.exists() {
+            fs::remove_file(p)
+        } else {
+            Ok(())
+        };
+        r.map_err(|e| format!("{}: cannot remove: {e}", p.display()))
+    };
+    rm(&h5)?;
+    rm(&side)?;
+    rm(&ck)?;
+    rm(&dir.join(format!(".{name}.h5.tmp")))?;
+    rm(&dir.join(format!("{name}.ckpt.tmp")))
+}
+
+/// Target-stress level of the snapshot schedule: floor(target / interval), with a relative
+/// allowance of 1e-9 for the rounding of summed increments.
+fn level(target: f64, interval: f64) -> u64 {
+    (target / interval + 1e-9).floor().max(0.0) as u64
+}
+
+/// The snapshot schedule replayed over a recorded series: (index of the next snapshot,
+/// series length at the last snapshot). Snapshot 0 is the prepared sample; a further one
+/// follows each stage whose target stress reaches a new multiple of the interval.
+fn replay_schedule(series: &[StageRecord], interval: f64) -> (u32, usize) {
+    let mut next = 1u32;
+    let mut at = 0usize;
+    let mut prev = 0u64;
+    for (i, r) in series.iter().enumerate() {
+        let l = level(r.target, interval);
+        if l > prev {
+            next += 1;
+            at = i + 1;
+        }
+        prev = l;
+    }
+    (next, at)
+}
+
+fn rows(sim: &Simulation) -> Vec<SeriesRow> {
+    sim.series.iter().map(series_row).collect()
+}
+
+fn run_info(name: &str, scene: &SceneConfig) -> RunInfo {
+    RunInfo {
+        name: name.to_string(),
+        criterion: scene.breakage.criterion.name().to_string(),
+        seed: scene.seed,
+        weibull_modulus: scene.breakage.weibull_modulus,
+        config_yaml: serde_yaml::to_string(scene).unwrap_or_default(),
+    }
+}
+
+fn remove_if_exists(p: &Path) -> Result<(), String> {
+    match fs::remove_file(p) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(format!("{}: cannot remove: {e}", p.display())),
+    }
+}
+
+/// The outcome of a simulation whose file says it has ended ("done" or "failed"), after
+/// completing its last steps if a kill interrupted them (consolidation, checkpoint removal);
+/// None when it has to run.
+pub fn finished_outcome(dir: &Path, name: &str) -> Result<Option<(Outcome, Option<SeriesRow>)>, String> {
+    let (h5, ck) = sim_paths(dir, name);
+    if !h5.exists() {
+        return Ok(None);
+    }
+    let Ok(header) = io::read_header(&h5) else {
+        return Ok(None);
+    };
+    let outcome = match header.status {
+        Status::Done => Outcome::Skipped(format!("done, {}", header.stop_reason)),
+        Status::Failed => Outcome::Skipped(format!("failed: {}", header.status_message)),
+        Status::Running | Status::Interrupted => return Ok(None),
+    };
+    if !header.consolidated {
+        SimulationFile::open_existing(&h5)
+            .and_then(|f| f.consolidate())
+            .map_err(|e| e.to_string())?;
+    }
+    remove_if_exists(&ck)?;
+    let last = io::read_series(&h5).ok().and_then(|s| s.last().copied());
+    Ok(Some((outcome, last)))
+}
+
+/// Runs one simulation; with `out`, writes `<out>/<name>.h5` and `<out>/<name>.ckpt` and
+/// continues from the checkpoint if there is one (of the same scene). Runs in the current
+/// rayon pool. Never panics on a simulation failure: it is the [`Outcome::Failed`] result.
+pub fn run_simulation(
+    name: &str,
+    scene: &SceneConfig,
+    out: Option<&Path>,
+    progress: &dyn Progress,
+) -> SimResult {
+    match run_inner(name, scene, out, progress) {
+        Ok(r) => r,
+        Err(e) => {
+            let outcome = Outcome::Error(e);
+            progress.finish(name, &outcome, None);
+            SimResult {
+                name: name.into(),
+                outcome,
+                last: None,
+            }
+        }
+    }
+}
+
+fn run_inner(
+    name: &str,
+    scene: &SceneConfig,
+    out: Option<&Path>,
+    progress: &dyn Progress,
+) -> Result<SimResult, String> {
+    let e2s = |e: io::OutputError| e.to_string();
+    let interval = scene.output.snapshot_interval;
+    let (want_p, want_c) = (scene.output.particles, scene.output.contacts);
+    let max_stress = scene.stop.max_stress;
+    let ckpt = out.map(|d| sim_paths(d, name).1);
+    let info = run_info(name, scene);
+
+    let mut resumed = None;
+    if let Some(ck) = ckpt.as_deref().filter(|c| c.exists()) {
+        let sim = Simulation::load_checkpoint(ck)
+            .map_err(|e| format!("cannot resume from the checkpoint: {e} (use --restart)"))?;
+        if sim.config == *scene {
+            resumed = Some(sim);
+        }
+    }
+    let (mut sim, mut file, mut next_index, mut snap_len, mut live) = match resumed {
+        Some(sim) => {
+            progress.start(name, max_stress, Some(&sim));
+            let mut file = match out {
+                Some(d) => Some(
+                    match SimulationFile::open_existing(&sim_paths(d, name).0) {
+                        Ok(f) => f,
+                        Err(_) => SimulationFile::create(d, info.clone()).map_err(e2s)?,
+                    },
+                ),
+                None => None,
+            };
+            if let Some(f) = &mut file {
+                f.write_main(&rows(&sim), Status::Running, "", "")
+                    .map_err(e2s)?;
+            }
+            let (next, at) = replay_schedule(&sim.series, interval);
+            // The pair forces of a restored state are recomputed by its next step only.
+            (sim, file, next, at, false)
+        }
+        None => {
+            progress.start(name, max_stress, None);
+            let mut file = match out {
+                Some(d) => Some(SimulationFile::create(d, info.clone()).map_err(e2s)?),
+                None => None,
+            };
+            let sim = match Simulation::new(scene.clone()) {
+                Ok(s) => s,
+                Err(m) => {
+                    let msg = format!("preparation failed: {m}");
+                    if let Some(mut f) = file {
+                        f.write_main(&[], Status::Failed, &msg, "failed")
+                            .map_err(e2s)?;
+                        f.consolidate().map_err(e2s)?;
+                    }
+                    let outcome = Outcome::Failed(msg);
+                    progress.finish(name, &outcome, None);
+                    return Ok(SimResult {
+                        name: name.into(),
+                        outcome,
+                        last: None,
+                    });
+                }
+            };
+            progress.prepared(name, &sim);
+            if let Some(f) = &mut file {
+                f.write_snapshot(&snapshot(&sim, 0, want_p, want_c))
+                    .map_err(e2s)?;
+                if let Some(ck) = &ckpt {
+                    sim.save_checkpoint(ck)?;
+                }
+            }
+            (sim, file, 1u32, 0usize, true)
+        }
+    };
+
+    while !sim.is_done() {
+        // Keep the state before the stage when it has no snapshot yet, so that a failure
+        // still leaves a snapshot of the last good stage.
+        let before = (file.is_some() && live && sim.series.len() != snap_len).then(|| sim.clone());
+        let prev_level = level(sim.target, interval);
+        let rec = sim.run_stage().cloned();
+        live = true;
+        let Some(r) = rec else {
+            let msg = match &sim.stop {
+                Some(StopReason::Failed(m)) => m.clone(),
+                other => format!("stage failed ({other:?})"),
+            };
+            if let Some(mut f) = file {
+                if let Some(b) = &before {
+                    f.write_snapshot(&snapshot(b, next_index, want_p, want_c))
+                        .map_err(e2s)?;
+                }
+                f.write_main(&rows(&sim), Status::Failed, &msg, "failed")
+                    .map_err(e2s)?;
+                f.consolidate().map_err(e2s)?;
+            }
+            if let Some(ck) = &ckpt {
+                remove_if_exists(ck)?;
+            }
+            let outcome = Outcome::Failed(msg);
+            let last = sim.series.last().cloned();
+            progress.finish(name, &outcome, last.as_ref());
+            return Ok(SimResult {
+                name: name.into(),
+                outcome,
+                last,
+            });
+        };
+        progress.stage(name, &r, &sim);
+        let done = sim.is_done();
+        if let Some(f) = &mut file {
+            if level(r.target, interval) > prev_level || done {
+                f.write_snapshot(&snapshot(&sim, next_index, want_p, want_c))
+                    .map_err(e2s)?;
+                next_index += 1;
+                snap_len = sim.series.len();
+            }
+            if done {
+                let reason = sim.stop.as_ref().map(|s| s.name()).unwrap_or("");
+                f.write_main(&rows(&sim), Status::Done, "", reason)
+                    .map_err(e2s)?;
+            } else {
+                f.write_main(&rows(&sim), Status::Running, "", "")
+                    .map_err(e2s)?;
+                if let Some(ck) = &ckpt {
+                    sim.save_checkpoint(ck)?;
+                }
+            }
+        }
+    }
+    if let Some(f) = file {
+        f.consolidate().map_err(e2s)?;
+    }
+    if let Some(ck) = &ckpt {
+        remove_if_exists(ck)?;
+    }
+    let reason = sim.stop.as_ref().map(|s| s.name()).unwrap_or("").to_string();
+    let outcome = Outcome::Done(reason);
+    let last = sim.series.last().cloned();
+    progress.finish(name, &outcome, last.as_ref());
+    Ok(SimResult {
+        name: name.into(),
+        outcome,
+        last,
+    })
+}
+
+/// Number of threads for `requested` (0 = all cores).
+pub fn thread_count(requested: usize) -> usize {
+    if requested > 0 {
+        requested
+    } else {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    }
+}
+
+/// Checks the output folder against the campaign before anything is written: a folder of a
+/// different campaign (manifest hash mismatch) is refused unless `restart`. Returns the
+/// manifest found, if any.
+pub fn check_folder(c: &Campaign, out: &Path, restart: bool) -> Result<Option<Manifest>, String> {
+    if !out.join(MANIFEST).exists() {
+        return Ok(None);
+    }
+    let old = Manifest::read(out).map_err(|e| {
+        format!("{e}: unreadable manifest; use --restart to discard the folder's results")
+    })?;
+    if old.hash != c.hash() && !restart {
+        return Err(format!(
+            "{}: holds results of a different campaign ({} with hash {}; {} has hash {}): \
+             refusing to mix them. Use --restart to discard those results, or --out to choose \
+             another folder",
+            out.display(),
+            old.name,
+            old.hash,
+            c.file.display(),
+            c.hash()
+        ));
+    }
+    Ok(Some(old))
+}
+
+/// Runs a campaign into `opts.out`: checks the folder, writes `campaign.yaml` and
+/// `manifest.json`, skips finished simulations, resumes interrupted ones from their
+/// checkpoints and runs the others.
+///
+/// Threads: `T = opts.threads` (0 = all cores) are split over `W = min(T, simulations to
+/// run)` workers, each with its own rayon pool of T / W threads (the first T mod W workers
+/// get one more); a worker runs one simulation at a time, taking the next in expansion order.
+/// Separate pools keep a simulation from being stalled by another one stolen into its
+/// parallel loops; results do not depend on the thread count.
+pub fn run_campaign(
+    c: &Campaign,
+    source_text: &str,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunSummary, String> {
+    let out = &opts.out;
+    let old = check_folder(c, out, opts.restart)?;
+    fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
+    let _lock = FolderLock::acquire(out)?;
+    if opts.restart {
+        let mut names: Vec<String> = c.simulations.iter().map(|s| s.name.clone()).collect();
+        if let Some(m) = &old {
+            names.extend(m.simulations.iter().map(|s| s.name.clone()));
+        }
+        for n in &names {
+            remove_sim_files(out, n)?;
+        }
+        remove_if_exists(&out.join(MANIFEST))?;
+    }
+    crate::io_util::write_atomic(&out.join(CAMPAIGN_COPY), source_text.as_bytes())?;
+    let manifest = serde_json::to_string_pretty(&Manifest::of(c)).map_err(|e| e.to_string())?;
+    crate::io_util::write_atomic(&out.join(MANIFEST), manifest.as_bytes())?;
+
+    let n = c.simulations.len();
+    let results: Mutex<Vec<Option<SimResult>>> = Mutex::new(vec![None; n]);
+    let mut todo = Vec::new();
+    let mut skipped = Vec::new();
+    for (i, s) in c.simulations.iter().enumerate() {
+        match finished_outcome(out, &s.name)? {
+            Some((o, _)) => skipped.push((i, o)),
+            None => todo.push(i),
+        }
+    }
+    progress.begin(n, skipped.len());
+    for (i, o) in skipped {
+        let name = &c.simulations[i].name;
+        progress.finish(name, &o, None);
+        results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(SimResult {
+            name: name.clone(),
+            outcome: o,
+            last: None,
+        });
+    }
+    let threads = thread_count(opts.threads);
+    let workers = threads.min(todo.len());
+    let next = AtomicUsize::new(0);
+    let mut pool_error = None;
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..workers)
+            .map(|w| {
+                let per = threads / workers + usize::from(w < threads % workers);
+                let (todo, next, results) = (&todo, &next, &results);
+                scope.spawn(move || -> Result<(), String> {
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(per)
+                        .thread_name(move |k| format!("dembreak-w{w}-{k}"))
+                        .build()
+                        .map_err(|e| e.to_string())?;
+                    loop {
+                        let k = next.fetch_add(1, Ordering::SeqCst);
+                        let Some(&i) = todo.get(k) else {
+                            return Ok(());
+                        };
+                        let s = &c.simulations[i];
+                        let r = pool.install(|| run_simulation(&s.name, &s.scene, Some(out), progress));
+                        results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
+                    }
+                })
+            })
+            .collect();
+        for h in handles {
+            match h.join() {
+                Ok(Ok(())) => {}
+                Ok(Err(e)) => pool_error = Some(e),
+                Err(_) => pool_error = Some("a worker thread panicked".into()),
+            }
+        }
+    });
+    progress.end();
+    if let Some(e) = pool_error {
+        return Err(e);
+    }
+    let results = results
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            r.unwrap_or_else(|| SimResult {
+                name: c.simulations[i].name.clone(),
+                outcome: Outcome::Error("not run".into()),
+                last: None,
+            })
+        })
+        .collect();
+    Ok(RunSummary {
+        out: out.clone(),
+        results,
+    })
+}
