@@ -382,7 +382,9 @@ impl Simulation {
         let r = self.stage_inner(deadline);
         self.wall_s = start_wall + t0.elapsed().as_secs_f64();
         match r {
-            Ok(rec) => {
+            Ok(mut rec) => {
+                // The record is built before this stage's time is added.
+                rec.wall_s = self.wall_s;
                 self.series.push(rec);
                 self.check_stop();
             }
