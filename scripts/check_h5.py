@@ -248,7 +248,9 @@ class Checker:
         if nf is not None and nf.size and np.any(nf < 0):
             self.fail(f"{where}/contacts/normal_force", "negative normal force")
         count, mf = z.get("count"), z.get("mass_fraction")
-        if count is not None and ids is not None and count.size:
+        # The classes cover all particles; a run with output.particles = false writes zero
+        # particle rows but still all the classes.
+        if count is not None and ids is not None and count.size and len(ids):
             if int(count.sum()) != len(ids):
                 self.fail(f"{where}/sizes/count", f"sums to {int(count.sum())}, N = {len(ids)}")
         if mf is not None and mf.size and abs(float(mf.sum()) - 1.0) > 1e-9:

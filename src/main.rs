@@ -9,7 +9,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "dembreak", version, about = "DEM simulation of crushable granular materials")]
+#[command(
+    name = "dembreak",
+    version,
+    about = "DEM simulation of crushable granular materials"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -96,9 +100,7 @@ fn main() -> ExitCode {
             restart,
             log,
         } => report(campaign::cmd_run(&file, out, threads, restart, log)),
-        Command::Resume { dir, threads, log } => {
-            report(campaign::cmd_resume(&dir, threads, log))
-        }
+        Command::Resume { dir, threads, log } => report(campaign::cmd_resume(&dir, threads, log)),
         Command::Validate { file } => match campaign::cmd_validate(&file) {
             Ok(s) => {
                 print!("{s}");

@@ -149,7 +149,10 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String
 
 /// Applies `(path, value)` settings to `base` generically: serialise to a YAML value, set
 /// each path, deserialise back (type check) — without validation.
-pub fn apply_settings(base: &SceneConfig, settings: &[(String, Value)]) -> Result<SceneConfig, String> {
+pub fn apply_settings(
+    base: &SceneConfig,
+    settings: &[(String, Value)],
+) -> Result<SceneConfig, String> {
     let mut v = serde_yaml::to_value(base).map_err(|e| e.to_string())?;
     for (path, value) in settings {
         set_path(&mut v, path, value.clone())?;
@@ -177,42 +180,39 @@ impl Campaign {
         spec.base
             .validate()
             .map_err(|m| scene_error(file, "base.", &m))?;
-        let criteria = match &spec.criteria {
-            Some(c) if c.is_empty() => {
-                return Err(err(
+        let criteria =
+            match &spec.criteria {
+                Some(c) if c.is_empty() => return Err(err(
                     "criteria".into(),
                     "empty list: give at least one of q, p, sigma1, fmax (or leave the key out \
                      to use base.breakage.criterion)"
                         .into(),
-                ))
-            }
-            Some(c) => c.clone(),
-            None => vec![spec.base.breakage.criterion],
-        };
-        let seeds = match &spec.seeds {
-            Some(s) if s.is_empty() => {
-                return Err(err(
+                )),
+                Some(c) => c.clone(),
+                None => vec![spec.base.breakage.criterion],
+            };
+        let seeds =
+            match &spec.seeds {
+                Some(s) if s.is_empty() => return Err(err(
                     "seeds".into(),
                     "empty list: give at least one seed (an integer >= 0), or leave the key out \
                      to use base.seed"
                         .into(),
-                ))
-            }
-            Some(s) => s.clone(),
-            None => vec![spec.base.seed],
-        };
-        let moduli = match &spec.weibull_moduli {
-            Some(m) if m.is_empty() => {
-                return Err(err(
+                )),
+                Some(s) => s.clone(),
+                None => vec![spec.base.seed],
+            };
+        let moduli =
+            match &spec.weibull_moduli {
+                Some(m) if m.is_empty() => return Err(err(
                     "weibull_moduli".into(),
                     "empty list: give at least one Weibull modulus (a number > 0), or leave the \
                      key out to use base.breakage.weibull_modulus"
                         .into(),
-                ))
-            }
-            Some(m) => m.clone(),
-            None => vec![spec.base.breakage.weibull_modulus],
-        };
+                )),
+                Some(m) => m.clone(),
+                None => vec![spec.base.breakage.weibull_modulus],
+            };
         for (k, &m) in moduli.iter().enumerate() {
             if !(m > 0.0 && m.is_finite()) {
                 return Err(err(
@@ -249,6 +249,9 @@ impl Campaign {
                     ),
                 ));
             };
+            let mut probe =
+                serde_yaml::to_value(&spec.base).map_err(|e| err(at.clone(), e.to_string()))?;
+            set_path(&mut probe, path, Value::Null).map_err(|m| err(at.clone(), m))?;
             if list.is_empty() {
                 return Err(err(
                     at,
@@ -266,7 +269,10 @@ impl Campaign {
                 let scene = apply_settings(&spec.base, &[(path.to_string(), v.clone())])
                     .map_err(|m| err(vat.clone(), format!("{}: {m}", value_text(v))))?;
                 scene.validate().map_err(|m| {
-                    err(vat.clone(), format!("{} is not allowed: {m}", value_text(v)))
+                    err(
+                        vat.clone(),
+                        format!("{} is not allowed: {m}", value_text(v)),
+                    )
                 })?;
             }
             sweep.push((path.to_string(), list.clone()));
@@ -274,7 +280,9 @@ impl Campaign {
         // Labels of the sweep keys in names.
         let mut last_count: BTreeMap<&str, usize> = BTreeMap::new();
         for (p, _) in &sweep {
-            *last_count.entry(p.rsplit('.').next().unwrap_or(p)).or_default() += 1;
+            *last_count
+                .entry(p.rsplit('.').next().unwrap_or(p))
+                .or_default() += 1;
         }
         let labels: Vec<String> = sweep
             .iter()
@@ -307,12 +315,8 @@ impl Campaign {
             for &m in &moduli {
                 for &seed in &seeds {
                     for combo in &combos {
-                        let mut name = format!(
-                            "{}-m{}-s{}",
-                            criterion.name(),
-                            format_number(m),
-                            seed
-                        );
+                        let mut name =
+                            format!("{}-m{}-s{}", criterion.name(), format_number(m), seed);
                         let mut settings = vec![
                             ("seed".to_string(), Value::from(seed)),
                             (
@@ -332,12 +336,9 @@ impl Campaign {
                         }
                         let scene = apply_settings(&spec.base, &settings)
                             .map_err(|m| err(name.clone(), m))?;
-                        scene.validate().map_err(|m| {
-                            err(
-                                String::new(),
-                                format!("simulation {name}: {m}"),
-                            )
-                        })?;
+                        scene
+                            .validate()
+                            .map_err(|m| err(String::new(), format!("simulation {name}: {m}")))?;
                         if !is_plain_name(&name) {
                             return Err(err(
                                 String::new(),

@@ -155,7 +155,11 @@ pub fn cmd_status(dir: &Path) -> Result<String, String> {
 /// `dembreak sim SCENE.yaml [--out DIR]`: one simulation of a scene file, one line per stage;
 /// with `out`, also `<out>/<scene file stem>.h5` (continuing from its checkpoint if one of the
 /// same scene is there).
-pub fn cmd_sim(scene_file: &Path, out: Option<PathBuf>, threads: usize) -> Result<SimResult, String> {
+pub fn cmd_sim(
+    scene_file: &Path,
+    out: Option<PathBuf>,
+    threads: usize,
+) -> Result<SimResult, String> {
     let scene = spec::load_scene(scene_file).map_err(|e| e.to_string())?;
     let stem = scene_file
         .file_stem()

@@ -136,9 +136,10 @@ impl Progress for LogProgress {
         self.line(
             name,
             &format!(
-                "prepared: N {}, e {:.4}, mean coordination {:.2}, {} steps, {:.1} s",
+                "prepared: N {}, e {:.4}, sigma_v {:.3} MPa, mean coordination {:.2}, {} steps, {:.1} s",
                 sim.world.particles.len(),
                 sim.prep.void_ratio,
+                sim.prep.sigma_v / 1e6,
                 sim.prep.mean_coordination,
                 sim.prep.steps,
                 sim.wall_s
@@ -174,8 +175,10 @@ impl BarProgress {
     /// Bars for a campaign of simulations given as (name, largest target stress in Pa).
     pub fn new(sims: &[(String, f64)]) -> Self {
         let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stdout());
-        let lens: HashMap<String, u64> =
-            sims.iter().map(|(n, s)| (n.clone(), kpa(*s).max(1))).collect();
+        let lens: HashMap<String, u64> = sims
+            .iter()
+            .map(|(n, s)| (n.clone(), kpa(*s).max(1)))
+            .collect();
         let total: u64 = lens.values().sum();
         let overall = multi.add(ProgressBar::new(total.max(1)));
         overall.set_style(
@@ -232,13 +235,23 @@ impl Progress for BarProgress {
     }
 
     fn prepared(&self, name: &str, sim: &Simulation) {
-        if let Some((bar, _)) = self.bars.lock().unwrap_or_else(|e| e.into_inner()).get(name) {
+        if let Some((bar, _)) = self
+            .bars
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(name)
+        {
             bar.set_message(format!("prepared, N {}", sim.world.particles.len()));
         }
     }
 
     fn stage(&self, name: &str, r: &StageRecord, _sim: &Simulation) {
-        if let Some((bar, len)) = self.bars.lock().unwrap_or_else(|e| e.into_inner()).get(name) {
+        if let Some((bar, len)) = self
+            .bars
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(name)
+        {
             let pos = kpa(r.target).min(*len);
             self.overall.inc(pos.saturating_sub(bar.position()));
             bar.set_position(pos);

@@ -286,7 +286,10 @@ fn remove_if_exists(p: &Path) -> Result<(), String> {
 /// The outcome of a simulation whose file says it has ended ("done" or "failed"), after
 /// completing its last steps if a kill interrupted them (consolidation, checkpoint removal);
 /// None when it has to run.
-pub fn finished_outcome(dir: &Path, name: &str) -> Result<Option<(Outcome, Option<SeriesRow>)>, String> {
+pub fn finished_outcome(
+    dir: &Path,
+    name: &str,
+) -> Result<Option<(Outcome, Option<SeriesRow>)>, String> {
     let (h5, ck) = sim_paths(dir, name);
     if !h5.exists() {
         return Ok(None);
@@ -357,12 +360,10 @@ fn run_inner(
         Some(sim) => {
             progress.start(name, max_stress, Some(&sim));
             let mut file = match out {
-                Some(d) => Some(
-                    match SimulationFile::open_existing(&sim_paths(d, name).0) {
-                        Ok(f) => f,
-                        Err(_) => SimulationFile::create(d, info.clone()).map_err(e2s)?,
-                    },
-                ),
+                Some(d) => Some(match SimulationFile::open_existing(&sim_paths(d, name).0) {
+                    Ok(f) => f,
+                    Err(_) => SimulationFile::create(d, info.clone()).map_err(e2s)?,
+                }),
                 None => None,
             };
             if let Some(f) = &mut file {
@@ -470,7 +471,12 @@ fn run_inner(
     if let Some(ck) = &ckpt {
         remove_if_exists(ck)?;
     }
-    let reason = sim.stop.as_ref().map(|s| s.name()).unwrap_or("").to_string();
+    let reason = sim
+        .stop
+        .as_ref()
+        .map(|s| s.name())
+        .unwrap_or("")
+        .to_string();
     let outcome = Outcome::Done(reason);
     let last = sim.series.last().cloned();
     progress.finish(name, &outcome, last.as_ref());
@@ -591,7 +597,8 @@ pub fn run_campaign(
                             return Ok(());
                         };
                         let s = &c.simulations[i];
-                        let r = pool.install(|| run_simulation(&s.name, &s.scene, Some(out), progress));
+                        let r =
+                            pool.install(|| run_simulation(&s.name, &s.scene, Some(out), progress));
                         results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
                     }
                 })

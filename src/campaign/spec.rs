@@ -48,7 +48,13 @@ impl fmt::Display for SpecError {
         if self.path.is_empty() {
             write!(f, "{}: {}", self.file.display(), self.message)
         } else {
-            write!(f, "{}: {}: {}", self.file.display(), self.path, self.message)
+            write!(
+                f,
+                "{}: {}: {}",
+                self.file.display(),
+                self.path,
+                self.message
+            )
         }
     }
 }
@@ -82,12 +88,22 @@ pub struct CampaignSpec {
 /// Deserialises YAML text strictly into `T`; an error carries the key path where it
 /// happened and serde's message (which names the allowed keys, variants or type, and the
 /// line and column).
-pub fn from_yaml_str<T: serde::de::DeserializeOwned>(file: &Path, text: &str) -> Result<T, SpecError> {
+pub fn from_yaml_str<T: serde::de::DeserializeOwned>(
+    file: &Path,
+    text: &str,
+) -> Result<T, SpecError> {
     let de = serde_yaml::Deserializer::from_str(text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
         let path = if path == "." { String::new() } else { path };
-        SpecError::new(file, path, e.into_inner().to_string())
+        let mut message = e.into_inner().to_string();
+        // serde_yaml prefixes nested errors with its own (shorter) key path: keep one.
+        if let Some((head, rest)) = message.split_once(": ") {
+            if !head.contains(' ') && path.starts_with(head) {
+                message = rest.to_string();
+            }
+        }
+        SpecError::new(file, path, message)
     })
 }
 
@@ -165,7 +181,10 @@ mod tests {
         let e = parse("name: a\nbase:\n  sample:\n    n_partcles: 3\n").unwrap_err();
         assert!(e.path.starts_with("base.sample"), "{e}");
         assert!(e.message.contains("n_partcles"), "{e}");
-        assert!(e.message.contains("n_particles"), "allowed keys listed: {e}");
+        assert!(
+            e.message.contains("n_particles"),
+            "allowed keys listed: {e}"
+        );
         let e = parse("name: a\nseeds: [1, abc]\n").unwrap_err();
         assert_eq!(e.path, "seeds[1]", "{e}");
         assert!(e.message.contains("u64"), "{e}");
@@ -173,7 +192,10 @@ mod tests {
         assert_eq!(e.path, "criteria[1]", "{e}");
         assert!(e.message.contains("sigma1"), "{e}");
         let e = parse("name: a\nfoo: 1\n").unwrap_err();
-        assert!(e.message.contains("foo") && e.message.contains("weibull_moduli"), "{e}");
+        assert!(
+            e.message.contains("foo") && e.message.contains("weibull_moduli"),
+            "{e}"
+        );
         let e = parse("name: a/b\n").unwrap_err();
         assert_eq!(e.path, "name");
     }
