@@ -11,10 +11,12 @@
 //! - [`breakage`]: stress tensor, breakage criteria, Weibull strengths and fragmentation;
 //! - [`oedometer`]: the paper's experiment (sample, servo loading, breakage procedure);
 //! - [`io`]: HDF5 output of a simulation (series, snapshots, crash-safe writes);
+//! - [`analysis`]: metrics of finished simulations read from their HDF5 files (`dembreak summary`);
 //! - [`counters`]: timing of each stage.
 //!
 //! Units are SI throughout (m, kg, s, N, Pa).
 
+pub mod analysis;
 pub mod bench;
 pub mod breakage;
 pub mod counters;

@@ -1,0 +1,304 @@
+#!/usr/bin/env python3
+"""Figures of a folder of dembreak simulations (every DIR/*.h5), written as PNGs into DIR.
+
+Usage: figures.py DIR
+
+fig1_compression.png      log e vs log sigma_v, every simulation, with the law's slope 1/(2b)
+fig3_normalised_stress.png e and particle count vs mean characteristic stress / initial strength
+fig4_psd.png              percent finer by mass vs size, snapshots 1 MPa apart (one panel per run)
+fig5_fractal.png          log N(>= d) vs log d at the last snapshot, with the fitted D
+fig6_fractal_evolution.png D vs sigma_v
+fig7_work_surface.png     work per solid volume vs new surface per solid volume (eq. 16)
+fig9_coordination.png     mean coordination vs size (snapshot nearest 25 000 particles)
+fig10_stress_strength.png mean characteristic stress of load-carrying particles and mean
+                          strength vs size (last snapshot)
+fig11_class_stress.png    mean characteristic stress per size class vs sigma_v (panel per run)
+
+Definitions (same rules as the Rust summary, docs/analysis.md): D is minus the slope of
+log N(>= d) vs log d over the size classes holding >= 10 particles, at least 3 classes.
+"""
+
+import glob
+import math
+import os
+import re
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import h5py  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.ticker import FuncFormatter  # noqa: E402
+
+MIN_COUNT = 10
+MIN_CLASSES = 3
+DPI = 110
+
+
+def config_value(text, key, default):
+    """A scalar `key: value` of the configuration YAML (keys used here are unique)."""
+    m = re.search(r"^\s*%s:\s*(\S+)\s*$" % re.escape(key), text, re.M)
+    if not m:
+        return default
+    v = m.group(1).strip("'\"")
+    try:
+        return float(v)
+    except ValueError:
+        return v
+
+
+def diametric_factor(criterion):
+    """Characteristic stress over F/d^2 for a sphere d = 1 under a diametric pair F = 1 (eq. 5)."""
+    s1 = 1.0 * 1.0 / (math.pi / 6.0)  # sigma1 = F d / V
+    q = math.sqrt((s1 - 0) ** 2 + 0 + (0 - s1) ** 2) / 3.0
+    return {"q": q, "p": s1 / 3.0, "sigma1": s1, "fmax": 1.0}[criterion]
+
+
+def load(path):
+    with h5py.File(path, "r") as f:
+        a = f.attrs
+        cfg = str(a["config_yaml"])
+        sim = {
+            "name": str(a["name"]),
+            "criterion": str(a["criterion"]),
+            "m": float(a["weibull_modulus"]),
+            "series": {k: f["series"][k][:] for k in f["series"]},
+            "snaps": [],
+        }
+        d0 = config_value(cfg, "diameter", 2e-3)
+        n0 = config_value(cfg, "n_particles", 857.0)
+        d_ref = config_value(cfg, "reference_diameter", 2e-3)
+        fmax_strength = config_value(cfg, "fmax_strength", 41.7e6)
+        effect = config_value(cfg, "size_effect", "volume")
+        b = {"volume": 3.0 / sim["m"], "surface": 2.0 / sim["m"]}.get(effect, 0.0)
+        sim["b"] = b
+        sim["d0"], sim["n0"] = d0, n0
+        sim["strength0"] = (
+            diametric_factor(sim["criterion"]) * fmax_strength * (d0 / d_ref) ** (-b)
+        )
+        for key in sorted(f["snapshots"]):
+            g = f["snapshots"][key]
+            cs = g["particles/char_stress"][:]
+            sim["snaps"].append(
+                {
+                    "sigma": float(g.attrs["sigma_v"]),
+                    "e": float(g.attrs["void_ratio"]),
+                    "sizes": {k: g["sizes"][k][:] for k in g["sizes"]},
+                    "mean_cs": float(np.mean(cs)) if len(cs) else float("nan"),
+                }
+            )
+    return sim
+
+
+def fractal(sizes):
+    """(D, diameters, N(>= d), fit coefficients) over the classes with >= MIN_COUNT particles."""
+    order = np.argsort(-sizes["diameter"])
+    d = sizes["diameter"][order]
+    n = sizes["count"][order].astype(float)
+    above = np.cumsum(n)
+    use = n >= MIN_COUNT
+    if use.sum() < MIN_CLASSES:
+        return None, d, above, None
+    c = np.polyfit(np.log10(d[use]), np.log10(above[use]), 1)
+    return -c[0], d, above, (c, d[use])
+
+
+def plain_log(*axes, leads=(1, 2, 5)):
+    """Plain numbers on log axes, at the ticks whose leading digit is in `leads`."""
+
+    def label(v, _):
+        if v <= 0:
+            return ""
+        lead = round(v / 10 ** math.floor(math.log10(v) + 1e-9), 6)
+        return "%g" % v if lead in leads else ""
+
+    for axis in axes:
+        axis.set_major_formatter(FuncFormatter(label))
+        axis.set_minor_formatter(FuncFormatter(label))
+
+
+def panels(n):
+    cols = min(n, 3)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 4 * rows), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, list(axes.flat)
+
+
+def save(fig, out, name):
+    fig.tight_layout()
+    path = os.path.join(out, name)
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    print(path)
+
+
+def main(out):
+    files = sorted(glob.glob(os.path.join(out, "*.h5")))
+    sims = []
+    for p in files:
+        try:
+            sims.append(load(p))
+        except (OSError, KeyError) as err:
+            print("skipping %s: %s" % (p, err), file=sys.stderr)
+    if not sims:
+        sys.exit("no readable simulation files in %s" % out)
+
+    # Fig. 1: log e vs log sigma_v with the compression law's slope.
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    drawn = set()
+    for s in sims:
+        sv, e = s["series"]["sigma_v"], s["series"]["void_ratio"]
+        ok = (sv > 0) & (e > 0)
+        ax.loglog(sv[ok] / 1e6, e[ok], ".-", ms=3, label=s["name"])
+        if s["b"] > 0 and s["m"] not in drawn and ok.any():
+            drawn.add(s["m"])
+            slope = 1.0 / (2.0 * s["b"])
+            x = np.geomspace(sv[ok][-1] / 2, sv[ok][-1], 10)
+            ax.loglog(x / 1e6, e[ok][-1] * (x / x[-1]) ** -slope, "k--",
+                      label="law slope 1/(2b) = %.2f (m = %g)" % (slope, s["m"]))
+    ax.set_xlabel("vertical stress $\\sigma_v$ (MPa)")
+    ax.set_ylabel("void ratio e (-)")
+    plain_log(ax.xaxis)
+    plain_log(ax.yaxis, leads=range(1, 10))
+    ax.legend(fontsize=7)
+    save(fig, out, "fig1_compression.png")
+
+    # Fig. 3: e and particle count vs normalised mean characteristic stress.
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    for s in sims:
+        x = [q["mean_cs"] / s["strength0"] for q in s["snaps"]]
+        a.plot(x, [q["e"] for q in s["snaps"]], "o-", ms=3, label=s["name"])
+        b.plot(x, [q["sizes"]["count"].sum() for q in s["snaps"]], "o-", ms=3, label=s["name"])
+    for ax, yl in ((a, "void ratio e (-)"), (b, "number of particles (-)")):
+        ax.set_xlabel("mean characteristic stress / initial strength (-)")
+        ax.set_ylabel(yl)
+        ax.legend(fontsize=7)
+    save(fig, out, "fig3_normalised_stress.png")
+
+    # Fig. 4: PSD by mass, snapshots at least 1 MPa apart.
+    fig, axes = panels(len(sims))
+    for ax, s in zip(axes, sims):
+        smax = max([q["sigma"] for q in s["snaps"]] + [1.0])
+        last = -np.inf
+        for q in s["snaps"]:
+            if q["sigma"] < last + 1e6 * (1 - 1e-9):
+                continue
+            last = q["sigma"]
+            z = q["sizes"]
+            order = np.argsort(z["diameter"])
+            finer = 100 * np.cumsum(z["mass_fraction"][order])
+            ax.semilogx(z["diameter"][order] * 1e3, finer, ".-",
+                        color=plt.cm.viridis(q["sigma"] / smax))
+        ax.set_title("%s (colour: $\\sigma_v$ 0 to %.0f MPa)" % (s["name"], smax / 1e6), fontsize=8)
+        ax.set_xlabel("particle size d (mm)")
+        ax.set_ylabel("percent finer by mass (%)")
+        ax.set_ylim(0, 101)
+        plain_log(ax.xaxis)
+    save(fig, out, "fig4_psd.png")
+
+    # Fig. 5: log N(>= d) vs log d at the last snapshot.
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for s in sims:
+        if not s["snaps"]:
+            continue
+        dim, d, above, fit = fractal(s["snaps"][-1]["sizes"])
+        label = s["name"] + (": D = %.2f" % dim if dim is not None else ": no D")
+        line = ax.loglog(d * 1e3, above, "o", ms=4, label=label)[0]
+        if fit is not None:
+            c, du = fit
+            ax.loglog(du * 1e3, 10 ** np.polyval(c, np.log10(du)), "-", color=line.get_color())
+    ax.set_xlabel("particle size d (mm)")
+    ax.set_ylabel("number of particles N(>= d) (-)")
+    plain_log(ax.xaxis)
+    ax.legend(fontsize=7)
+    save(fig, out, "fig5_fractal.png")
+
+    # Fig. 6: D vs sigma_v.
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for s in sims:
+        pts = [(q["sigma"] / 1e6, fractal(q["sizes"])[0]) for q in s["snaps"]]
+        pts = [p for p in pts if p[1] is not None]
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, label=s["name"])
+    ax.set_xlabel("vertical stress $\\sigma_v$ (MPa)")
+    ax.set_ylabel("fractal dimension D (-)")
+    ax.legend(fontsize=7)
+    save(fig, out, "fig6_fractal_evolution.png")
+
+    # Fig. 7: work per solid volume vs new surface per solid volume.
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for s in sims:
+        vs = s["n0"] * math.pi / 6 * s["d0"] ** 3
+        x = (s["series"]["surface_area"] - s["n0"] * math.pi * s["d0"] ** 2) / vs
+        y = s["series"]["work_per_solid_volume"]
+        gamma = float(x @ y / (x @ x)) if x @ x > 0 else float("nan")
+        line = ax.plot(x / 1e3, y / 1e6, ".", ms=3,
+                       label="%s: W/dS = %.0f J/m$^2$" % (s["name"], gamma))[0]
+        ax.plot(x / 1e3, gamma * x / 1e6, "-", lw=0.8, color=line.get_color())
+    ax.set_xlabel("new surface area per solid volume (1/mm)")
+    ax.set_ylabel("work per solid volume (MJ/m$^3$)")
+    ax.legend(fontsize=7)
+    save(fig, out, "fig7_work_surface.png")
+
+    # Fig. 9: mean coordination vs size, at the snapshot nearest 25 000 particles.
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for s in sims:
+        if not s["snaps"]:
+            continue
+        q = min(s["snaps"], key=lambda q: abs(int(q["sizes"]["count"].sum()) - 25000))
+        z = q["sizes"]
+        ax.semilogx(z["diameter"] * 1e3, z["mean_coordination"], "o-", ms=4,
+                    label="%s (%d particles)" % (s["name"], z["count"].sum()))
+    ax.set_xlabel("particle size d (mm)")
+    ax.set_ylabel("mean coordination number (-)")
+    plain_log(ax.xaxis)
+    ax.legend(fontsize=7)
+    save(fig, out, "fig9_coordination.png")
+
+    # Fig. 10: mean characteristic stress (load-carrying) and mean strength vs size.
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for s in sims:
+        if not s["snaps"]:
+            continue
+        z = s["snaps"][-1]["sizes"]
+        d = z["diameter"] * 1e3
+        line = ax.loglog(d, z["mean_char_stress"] / 1e6, "o-", ms=4, label=s["name"])[0]
+        fin = np.isfinite(z["mean_strength"])
+        ax.loglog(d[fin], z["mean_strength"][fin] / 1e6, "s--", ms=3, color=line.get_color())
+    ax.set_xlabel("particle size d (mm)")
+    ax.set_ylabel("stress (MPa)")
+    plain_log(ax.xaxis, ax.yaxis)
+    ax.set_title("solid: mean characteristic stress (> 1 contact); dashed: mean strength",
+                 fontsize=8)
+    ax.legend(fontsize=7)
+    save(fig, out, "fig10_stress_strength.png")
+
+    # Fig. 11: mean characteristic stress per size class vs applied stress.
+    fig, axes = panels(len(sims))
+    for ax, s in zip(axes, sims):
+        ds = sorted({round(float(d), 9) for q in s["snaps"] for d in q["sizes"]["diameter"]},
+                    reverse=True)
+        for i, dk in enumerate(ds):
+            pts = []
+            for q in s["snaps"]:
+                z = q["sizes"]
+                k = np.nonzero(np.isclose(z["diameter"], dk, rtol=1e-6))[0]
+                if len(k) and np.isfinite(z["mean_char_stress"][k[0]]):
+                    pts.append((q["sigma"] / 1e6, z["mean_char_stress"][k[0]] / 1e6))
+            if pts:
+                ax.plot(*zip(*pts), "o-", ms=3, color=plt.cm.plasma(i / max(len(ds), 1)),
+                        label="d = %.3f mm" % (dk * 1e3))
+        ax.set_title(s["name"], fontsize=8)
+        ax.set_xlabel("vertical stress $\\sigma_v$ (MPa)")
+        ax.set_ylabel("mean characteristic stress (MPa)")
+        ax.legend(fontsize=6)
+    save(fig, out, "fig11_class_stress.png")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    main(sys.argv[1])

@@ -1,0 +1,21 @@
+//! Analysis of finished (or running) simulations from their HDF5 files: the paper's metrics
+//! (yield stress, normal compression line, fractal dimension, work against new surface, ...)
+//! per simulation, their mean and spread across seeds, and the `dembreak summary` output.
+//!
+//! - [`metrics`]: the metric functions on plain arrays (fits with their rules);
+//! - [`summary`]: reading a folder of `*.h5` files, per-simulation and per-group summaries,
+//!   JSON and table output ([`summary_main`]).
+//!
+//! Every metric's definition and method: `docs/analysis.md`. Units are SI (Pa, J/m^2, s).
+
+pub mod metrics;
+pub mod summary;
+
+pub use metrics::{
+    compression_law_slope, fractal_dimension, linear_fit, ncl_fit, proportional_fit, size_class,
+    size_class_counts, yield_point, FractalFit, LineFit, ProportionalFit, YieldFit,
+};
+pub use summary::{
+    group_summaries, summarize_dir, summarize_file, summary_json, summary_main, summary_table,
+    GroupSummary, SimulationSummary, SnapshotMetrics,
+};

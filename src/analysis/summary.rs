@@ -1,0 +1,669 @@
+//! Per-simulation metrics read from the HDF5 files of a folder, their mean and spread across
+//! seeds, and the `dembreak summary DIR [--json]` output (JSON array or aligned table).
+//! Definitions: `docs/analysis.md`.
+
+use super::metrics::{
+    compression_law_slope, fractal_dimension, interpolate, mean_std, ncl_fit, proportional_fit,
+    size_class_counts, yield_point,
+};
+use crate::breakage::{Criterion, WeibullStrength};
+use crate::io::{read_header, read_series, read_snapshot, SeriesRow, Snapshot};
+use crate::oedometer::SceneConfig;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A yield needs at least this many breakages by the end of the run ...
+pub const YIELD_MIN_BREAKAGES: u64 = 5;
+/// ... and at least this fraction of the initial particle count.
+pub const YIELD_MIN_BREAKAGE_FRACTION: f64 = 0.01;
+
+/// Metrics of one snapshot (the evolution with stress).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SnapshotMetrics {
+    /// Snapshot number.
+    pub index: u32,
+    /// Vertical stress, Pa.
+    pub sigma_v_pa: f64,
+    /// Void ratio.
+    pub void_ratio: f64,
+    /// Number of particles (sum of the size-class counts).
+    pub n_particles: u64,
+    /// Mean characteristic stress of all particles over the initial Weibull strength
+    /// (`None` when the snapshot has no particle arrays).
+    pub mean_char_stress_normalised: Option<f64>,
+    /// Same, over the load-carrying particles only (more than one contact).
+    pub mean_char_stress_loaded_normalised: Option<f64>,
+    /// Fractal dimension D from N(>= d) (`None` with too few populated classes).
+    pub fractal_dimension: Option<f64>,
+    /// R^2 of that fit.
+    pub fractal_r2: Option<f64>,
+}
+
+/// Metrics of one simulation (one object of the JSON array). `None` = null = undefined.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct SimulationSummary {
+    /// Always false (group objects have `group: true`).
+    pub group: bool,
+    /// Simulation name (root attribute `name`, else the file stem).
+    pub name: String,
+    /// The main file.
+    pub file: String,
+    /// Root attribute `status`: running, done, failed, interrupted.
+    pub status: Option<String>,
+    /// Breakage criterion (q, p, sigma1, fmax).
+    pub criterion: Option<String>,
+    /// Random seed.
+    pub seed: Option<u64>,
+    /// Weibull modulus m.
+    pub weibull_modulus: Option<f64>,
+    /// Number of recorded stages (rows of /series).
+    pub n_stages: usize,
+    /// Number of snapshots.
+    pub n_snapshots: usize,
+    /// Yield stress sigma_y, Pa: kink of the two-segment fit of log e vs log sigma_v.
+    pub yield_stress_pa: Option<f64>,
+    /// Void ratio at the kink, e_y.
+    pub yield_void_ratio: Option<f64>,
+    /// Compression slope before yield, -d log e / d log sigma_v.
+    pub yield_pre_slope: Option<f64>,
+    /// Initial Weibull strength sigma0(d0) of the criterion (k * fmax_strength at the
+    /// reference diameter, scaled to the grain diameter), Pa.
+    pub initial_strength_pa: Option<f64>,
+    /// Snapshot nearest the yield stress.
+    pub yield_snapshot: Option<u32>,
+    /// Its vertical stress, Pa.
+    pub yield_snapshot_sigma_pa: Option<f64>,
+    /// Mean characteristic stress of all particles at that snapshot over the initial
+    /// strength (paper: ~0.3).
+    pub yield_normalised_stress: Option<f64>,
+    /// Same over the load-carrying particles (> 1 contact).
+    pub yield_normalised_stress_loaded: Option<f64>,
+    /// `yield_normalised_stress` interpolated linearly in sigma_v between the two snapshots
+    /// that bracket sigma_y (null when sigma_y is outside the snapshots' range).
+    pub yield_normalised_stress_interp: Option<f64>,
+    /// Mean coordination number at yield (series interpolated at sigma_y).
+    pub yield_mean_coordination: Option<f64>,
+    /// NCL slope -d log e / d log sigma_v over the stages at or beyond yield.
+    pub ncl_slope: Option<f64>,
+    /// R^2 of that line.
+    pub ncl_r2: Option<f64>,
+    /// Stages in that fit.
+    pub ncl_points: Option<usize>,
+    /// The compression law's slope 1 / (2 b), b = 3/m (volume size effect).
+    pub ncl_law_slope: Option<f64>,
+    /// Fractal dimension D at the last snapshot, from N(>= d).
+    pub fractal_dimension: Option<f64>,
+    /// R^2 of that fit.
+    pub fractal_r2: Option<f64>,
+    /// Size classes in that fit.
+    pub fractal_classes: Option<usize>,
+    /// D at the last snapshot from the count per class (the paper's Fig. 5 plot).
+    pub fractal_dimension_class: Option<f64>,
+    /// Work per unit solid volume over new surface per unit solid volume, J/m^2:
+    /// W/V_s = slope (S - S0)/V_s fitted through the origin (paper eq. 16).
+    pub work_surface_slope_j_m2: Option<f64>,
+    /// R^2 of that proportionality.
+    pub work_surface_r2: Option<f64>,
+    /// Vertical stress of the last stage, Pa.
+    pub final_stress_pa: Option<f64>,
+    /// Void ratio of the last stage.
+    pub final_void_ratio: Option<f64>,
+    /// Particle count at the last stage.
+    pub n_particles: Option<u64>,
+    /// Particle count of the prepared sample (configuration).
+    pub n_particles_initial: Option<u64>,
+    /// Cumulative breakages at the last stage.
+    pub n_broken: Option<u64>,
+    /// Root attribute `stop_reason`.
+    pub stop_reason: Option<String>,
+    /// Wall-clock time at the last stage, s.
+    pub wall_s: Option<f64>,
+    /// Metrics of every snapshot (evolution with stress).
+    pub snapshots: Vec<SnapshotMetrics>,
+    /// Remarks (defaults assumed, a snapshot unreadable, why a metric is null).
+    pub notes: Vec<String>,
+    /// Why the file could not be analysed at all.
+    pub error: Option<String>,
+    /// Grouping key (not serialised): the configuration with the seed cleared when it
+    /// parses, else the name without its seed part with the criterion and modulus.
+    #[serde(skip)]
+    pub settings_key: String,
+}
+
+/// Mean (and spread) of the metrics over the simulations that differ only by their seed.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct GroupSummary {
+    /// Always true.
+    pub group: bool,
+    /// Group name: the members' name without its `-s<seed>` part.
+    pub name: String,
+    /// Breakage criterion.
+    pub criterion: Option<String>,
+    /// Weibull modulus.
+    pub weibull_modulus: Option<f64>,
+    /// Number of simulations.
+    pub n_simulations: usize,
+    /// Their seeds.
+    pub seeds: Vec<u64>,
+    /// Their names.
+    pub members: Vec<String>,
+    /// Mean of each metric over the members where it is defined.
+    pub mean: BTreeMap<String, Option<f64>>,
+    /// Sample standard deviation (n - 1) of each metric; null with fewer than two values.
+    pub std: BTreeMap<String, Option<f64>>,
+    /// Number of members where each metric is defined.
+    pub count: BTreeMap<String, usize>,
+}
+
+/// The metrics averaged in a group (keys of [`GroupSummary::mean`]).
+pub const GROUP_METRICS: [&str; 13] = [
+    "yield_stress_pa",
+    "yield_normalised_stress",
+    "yield_mean_coordination",
+    "ncl_slope",
+    "ncl_r2",
+    "fractal_dimension",
+    "fractal_dimension_class",
+    "work_surface_slope_j_m2",
+    "work_surface_r2",
+    "final_stress_pa",
+    "n_particles",
+    "n_broken",
+    "wall_s",
+];
+
+impl SimulationSummary {
+    /// The value of a numeric metric by its JSON key (see [`GROUP_METRICS`]).
+    pub fn metric(&self, key: &str) -> Option<f64> {
+        match key {
+            "yield_stress_pa" => self.yield_stress_pa,
+            "yield_normalised_stress" => self.yield_normalised_stress,
+            "yield_mean_coordination" => self.yield_mean_coordination,
+            "ncl_slope" => self.ncl_slope,
+            "ncl_r2" => self.ncl_r2,
+            "fractal_dimension" => self.fractal_dimension,
+            "fractal_dimension_class" => self.fractal_dimension_class,
+            "work_surface_slope_j_m2" => self.work_surface_slope_j_m2,
+            "work_surface_r2" => self.work_surface_r2,
+            "final_stress_pa" => self.final_stress_pa,
+            "n_particles" => self.n_particles.map(|v| v as f64),
+            "n_broken" => self.n_broken.map(|v| v as f64),
+            "wall_s" => self.wall_s,
+            _ => None,
+        }
+    }
+}
+
+/// The name without its `-s<digits>` segments (`q-m3.3-s2-dt0.1` -> `q-m3.3-dt0.1`).
+pub fn strip_seed(name: &str) -> String {
+    name.split('-')
+        .filter(|seg| {
+            !(seg.len() > 1 && seg.starts_with('s') && seg[1..].bytes().all(|b| b.is_ascii_digit()))
+        })
+        .collect::<Vec<_>>()
+        .join("-")
+}
+
+/// Mean characteristic stress of the particles of a snapshot, Pa: (all, load-carrying with
+/// more than one contact); `None` without particle arrays (or no such particle).
+fn mean_char_stress(s: &Snapshot) -> (Option<f64>, Option<f64>) {
+    let p = &s.particles;
+    let (mut all, mut n_all, mut loaded, mut n_loaded) = (0.0, 0usize, 0.0, 0usize);
+    for (i, &c) in p.char_stress.iter().enumerate() {
+        if !c.is_finite() {
+            continue;
+        }
+        all += c;
+        n_all += 1;
+        if p.coordination.get(i).is_some_and(|&z| z > 1) {
+            loaded += c;
+            n_loaded += 1;
+        }
+    }
+    (
+        (n_all > 0).then(|| all / n_all as f64),
+        (n_loaded > 0).then(|| loaded / n_loaded as f64),
+    )
+}
+
+/// Size classes of a snapshot: its `sizes` group, or the particle radii binned by
+/// [`size_class_counts`] when that is empty.
+fn classes(s: &Snapshot, d0: f64) -> (Vec<f64>, Vec<u64>) {
+    if !s.sizes.is_empty() {
+        (s.sizes.diameter.clone(), s.sizes.count.clone())
+    } else {
+        let d: Vec<f64> = s.particles.radius.iter().map(|r| 2.0 * r).collect();
+        size_class_counts(d0, &d)
+    }
+}
+
+/// The scene configuration of a file: its `config_yaml`, or the defaults with the header's
+/// criterion and modulus (noted) when that does not parse.
+fn scene_config(
+    yaml: &str,
+    criterion: &str,
+    modulus: f64,
+    notes: &mut Vec<String>,
+) -> (SceneConfig, bool) {
+    match serde_yaml::from_str::<SceneConfig>(yaml) {
+        Ok(c) => (c, true),
+        Err(e) => {
+            notes.push(format!(
+                "config_yaml unreadable ({e}); default scene assumed with the file's criterion and modulus"
+            ));
+            let mut c = SceneConfig::default();
+            if let Ok(k) = criterion.parse::<Criterion>() {
+                c.breakage.criterion = k;
+            }
+            if modulus > 0.0 {
+                c.breakage.weibull_modulus = modulus;
+            }
+            (c, false)
+        }
+    }
+}
+
+/// Analyses one simulation file (see `docs/analysis.md` for every metric). A file that cannot
+/// be read gives a summary with `error` set and the metrics null.
+pub fn summarize_file(path: &Path) -> SimulationSummary {
+    let mut out = SimulationSummary {
+        name: path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        file: path.display().to_string(),
+        ..Default::default()
+    };
+    if let Err(e) = fill(path, &mut out) {
+        out.error = Some(e);
+    }
+    out
+}
+
+fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
+    let header = read_header(path).map_err(|e| e.to_string())?;
+    let info = &header.info;
+    out.name = info.name.clone();
+    out.status = Some(header.status.as_str().to_string());
+    out.criterion = Some(info.criterion.clone());
+    out.seed = Some(info.seed);
+    out.weibull_modulus = Some(info.weibull_modulus);
+    out.stop_reason = Some(header.stop_reason.clone());
+    let (cfg, parsed) = scene_config(
+        &info.config_yaml,
+        &info.criterion,
+        info.weibull_modulus,
+        &mut out.notes,
+    );
+    let unseeded = parsed
+        .then(|| {
+            let mut c = cfg.clone();
+            c.seed = 0;
+            serde_yaml::to_string(&c).ok()
+        })
+        .flatten();
+    out.settings_key = match unseeded {
+        Some(y) => format!("config:{y}"),
+        None => format!(
+            "name:{}:{}:{}",
+            strip_seed(&info.name),
+            info.criterion,
+            info.weibull_modulus
+        ),
+    };
+    let b = &cfg.breakage;
+    let d0 = cfg.sample.diameter;
+    let n0 = cfg.sample.n_particles as u64;
+    out.n_particles_initial = Some(n0);
+    out.initial_strength_pa = WeibullStrength::for_criterion(
+        b.criterion,
+        b.fmax_strength,
+        b.reference_diameter,
+        b.weibull_modulus,
+        b.size_effect,
+    )
+    .ok()
+    .map(|w| w.sigma0(d0));
+    out.ncl_law_slope = compression_law_slope(b.weibull_modulus, b.size_effect);
+
+    let rows: Vec<SeriesRow> = read_series(path).map_err(|e| e.to_string())?;
+    out.n_stages = rows.len();
+    if let Some(last) = rows.last() {
+        out.final_stress_pa = Some(last.sigma_v);
+        out.final_void_ratio = Some(last.void_ratio);
+        out.n_particles = Some(last.n_particles);
+        out.n_broken = Some(last.n_broken);
+        out.wall_s = Some(last.wall_s);
+    }
+    let sigma: Vec<f64> = rows.iter().map(|r| r.sigma_v).collect();
+    let e: Vec<f64> = rows.iter().map(|r| r.void_ratio).collect();
+
+    // Yield and the normal compression line beyond it.
+    let broken = out.n_broken.unwrap_or(0);
+    let min_broken =
+        YIELD_MIN_BREAKAGES.max((YIELD_MIN_BREAKAGE_FRACTION * n0 as f64).ceil() as u64);
+    let yield_fit = if broken < min_broken {
+        out.notes.push(format!(
+            "no yield: {broken} breakages, fewer than {min_broken}"
+        ));
+        None
+    } else {
+        let y = yield_point(&sigma, &e);
+        if y.is_none() {
+            out.notes.push(
+                "no yield: too few stages or no marked steepening of log e vs log sigma_v".into(),
+            );
+        }
+        y
+    };
+    if let Some(y) = yield_fit {
+        out.yield_stress_pa = Some(y.sigma_y);
+        out.yield_void_ratio = Some(y.e_y);
+        out.yield_pre_slope = Some(y.pre_slope);
+        let z: Vec<f64> = rows.iter().map(|r| r.mean_coordination).collect();
+        out.yield_mean_coordination = interpolate(&sigma, &z, y.sigma_y);
+        if let Some(f) = ncl_fit(&sigma, &e, y.sigma_y) {
+            out.ncl_slope = Some(f.slope);
+            out.ncl_r2 = Some(f.r2);
+            out.ncl_points = Some(f.n);
+        } else {
+            out.notes
+                .push("no NCL fit: fewer than 3 stages beyond yield".into());
+        }
+    }
+
+    // Work against new surface (eq. 16), both per unit solid volume.
+    let vs = n0 as f64 * std::f64::consts::PI / 6.0 * d0.powi(3);
+    let s0 = n0 as f64 * std::f64::consts::PI * d0 * d0;
+    let ds: Vec<f64> = rows.iter().map(|r| (r.surface_area - s0) / vs).collect();
+    let w: Vec<f64> = rows.iter().map(|r| r.work_per_solid_volume).collect();
+    if let Some(f) = proportional_fit(&ds, &w) {
+        out.work_surface_slope_j_m2 = Some(f.slope);
+        out.work_surface_r2 = Some(f.r2);
+    }
+
+    // Snapshots.
+    out.n_snapshots = header.snapshots.len();
+    let s0_strength = out.initial_strength_pa;
+    let norm = |v: Option<f64>| match (v, s0_strength) {
+        (Some(v), Some(s)) if s > 0.0 => Some(v / s),
+        _ => None,
+    };
+    let mut last_classes = None;
+    for &index in &header.snapshots {
+        let snap = match read_snapshot(path, index) {
+            Ok(s) => s,
+            Err(err) => {
+                out.notes
+                    .push(format!("snapshot {index} unreadable: {err}"));
+                continue;
+            }
+        };
+        let (cd, cn) = classes(&snap, d0);
+        let fit = fractal_dimension(&cd, &cn, true);
+        let (all, loaded) = mean_char_stress(&snap);
+        out.snapshots.push(SnapshotMetrics {
+            index,
+            sigma_v_pa: snap.sigma_v,
+            void_ratio: snap.void_ratio,
+            n_particles: cn.iter().sum(),
+            mean_char_stress_normalised: norm(all),
+            mean_char_stress_loaded_normalised: norm(loaded),
+            fractal_dimension: fit.map(|f| f.d),
+            fractal_r2: fit.map(|f| f.r2),
+        });
+        last_classes = Some((cd, cn));
+    }
+    if let Some((cd, cn)) = last_classes {
+        let fit = fractal_dimension(&cd, &cn, true);
+        out.fractal_dimension = fit.map(|f| f.d);
+        out.fractal_r2 = fit.map(|f| f.r2);
+        out.fractal_classes = fit.map(|f| f.n_classes);
+        out.fractal_dimension_class = fractal_dimension(&cd, &cn, false).map(|f| f.d);
+        if fit.is_none() {
+            out.notes.push(
+                "no fractal dimension: fewer than 3 size classes with >= 10 particles".into(),
+            );
+        }
+    }
+    if let Some(sy) = out.yield_stress_pa {
+        if let Some(s) = out.snapshots.iter().min_by(|a, b| {
+            (a.sigma_v_pa - sy)
+                .abs()
+                .total_cmp(&(b.sigma_v_pa - sy).abs())
+        }) {
+            out.yield_snapshot = Some(s.index);
+            out.yield_snapshot_sigma_pa = Some(s.sigma_v_pa);
+            out.yield_normalised_stress = s.mean_char_stress_normalised;
+            out.yield_normalised_stress_loaded = s.mean_char_stress_loaded_normalised;
+        }
+        let (xs, ys): (Vec<f64>, Vec<f64>) = out
+            .snapshots
+            .iter()
+            .filter_map(|s| s.mean_char_stress_normalised.map(|v| (s.sigma_v_pa, v)))
+            .unzip();
+        let inside = xs.iter().any(|&x| x <= sy) && xs.iter().any(|&x| x >= sy);
+        if inside {
+            out.yield_normalised_stress_interp = interpolate(&xs, &ys, sy);
+        }
+    }
+    Ok(())
+}
+
+/// The `*.h5` files of a folder (not its subfolders, not hidden files), sorted by name.
+pub fn simulation_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let rd = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut files: Vec<PathBuf> = rd
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| {
+            p.is_file()
+                && p.extension().is_some_and(|x| x == "h5")
+                && !p
+                    .file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+        })
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+/// Summaries of every `*.h5` of `dir`, sorted by file name.
+pub fn summarize_dir(dir: &Path) -> Result<Vec<SimulationSummary>, String> {
+    Ok(simulation_files(dir)?
+        .iter()
+        .map(|p| summarize_file(p))
+        .collect())
+}
+
+/// Groups of two or more simulations that share every setting but the seed (same
+/// configuration apart from `seed`; for files whose configuration does not parse: same name
+/// without `-s<seed>`, criterion and modulus), with the mean and spread of
+/// [`GROUP_METRICS`]. Failed files (with `error`) are left out.
+pub fn group_summaries(sims: &[SimulationSummary]) -> Vec<GroupSummary> {
+    let mut groups: BTreeMap<String, Vec<&SimulationSummary>> = BTreeMap::new();
+    for s in sims.iter().filter(|s| s.error.is_none()) {
+        groups.entry(s.settings_key.clone()).or_default().push(s);
+    }
+    let mut out: Vec<GroupSummary> = groups
+        .into_values()
+        .filter(|m| m.len() >= 2)
+        .map(|members| {
+            let mut g = GroupSummary {
+                group: true,
+                name: strip_seed(&members[0].name),
+                criterion: members[0].criterion.clone(),
+                weibull_modulus: members[0].weibull_modulus,
+                n_simulations: members.len(),
+                seeds: members.iter().filter_map(|s| s.seed).collect(),
+                members: members.iter().map(|s| s.name.clone()).collect(),
+                ..Default::default()
+            };
+            for key in GROUP_METRICS {
+                let v: Vec<f64> = members.iter().filter_map(|s| s.metric(key)).collect();
+                let (m, sd, n) = mean_std(&v);
+                g.mean.insert(key.to_string(), m);
+                g.std.insert(key.to_string(), sd);
+                g.count.insert(key.to_string(), n);
+            }
+            g
+        })
+        .collect();
+    out.sort_by(|a, b| a.name.cmp(&b.name));
+    out
+}
+
+/// The JSON output: one array, the simulation objects (`"group": false`) in file-name order,
+/// then the group objects (`"group": true`).
+pub fn summary_json(sims: &[SimulationSummary], groups: &[GroupSummary]) -> String {
+    let mut items: Vec<serde_json::Value> = sims
+        .iter()
+        .map(|s| serde_json::to_value(s).unwrap_or(serde_json::Value::Null))
+        .collect();
+    items.extend(
+        groups
+            .iter()
+            .map(|g| serde_json::to_value(g).unwrap_or(serde_json::Value::Null)),
+    );
+    serde_json::to_string_pretty(&items).unwrap_or_else(|_| "[]".into())
+}
+
+fn fmt_opt(v: Option<f64>, scale: f64, decimals: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{:.*}", decimals, x * scale),
+        _ => "-".into(),
+    }
+}
+
+fn fmt_mean_std(g: &GroupSummary, key: &str, scale: f64, decimals: usize) -> String {
+    let m = g.mean.get(key).copied().flatten();
+    let s = g.std.get(key).copied().flatten();
+    match (m, s) {
+        (Some(_), Some(_)) => format!(
+            "{}±{}",
+            fmt_opt(m, scale, decimals),
+            fmt_opt(s, scale, decimals)
+        ),
+        _ => fmt_opt(m, scale, decimals),
+    }
+}
+
+/// Column headers of the table.
+const COLUMNS: [&str; 18] = [
+    "name",
+    "crit",
+    "m",
+    "seed",
+    "status",
+    "stop",
+    "N",
+    "broken",
+    "sigma_end_MPa",
+    "sigma_y_MPa",
+    "cs_y/s0",
+    "Z_y",
+    "ncl_slope",
+    "law",
+    "ncl_R2",
+    "D",
+    "W/dS_J/m2",
+    "wall_s",
+];
+
+/// The aligned text table: one line per simulation, then one per group (values mean±std).
+pub fn summary_table(sims: &[SimulationSummary], groups: &[GroupSummary]) -> String {
+    let mut rows: Vec<Vec<String>> = vec![COLUMNS.iter().map(|s| s.to_string()).collect()];
+    for s in sims {
+        if let Some(err) = &s.error {
+            rows.push(vec![s.name.clone(), format!("error: {err}")]);
+            continue;
+        }
+        rows.push(vec![
+            s.name.clone(),
+            s.criterion.clone().unwrap_or_default(),
+            fmt_opt(s.weibull_modulus, 1.0, 2),
+            s.seed.map_or("-".into(), |v| v.to_string()),
+            s.status.clone().unwrap_or_default(),
+            s.stop_reason
+                .clone()
+                .filter(|r| !r.is_empty())
+                .unwrap_or("-".into()),
+            s.n_particles.map_or("-".into(), |v| v.to_string()),
+            s.n_broken.map_or("-".into(), |v| v.to_string()),
+            fmt_opt(s.final_stress_pa, 1e-6, 2),
+            fmt_opt(s.yield_stress_pa, 1e-6, 2),
+            fmt_opt(s.yield_normalised_stress, 1.0, 3),
+            fmt_opt(s.yield_mean_coordination, 1.0, 2),
+            fmt_opt(s.ncl_slope, 1.0, 3),
+            fmt_opt(s.ncl_law_slope, 1.0, 3),
+            fmt_opt(s.ncl_r2, 1.0, 3),
+            fmt_opt(s.fractal_dimension, 1.0, 2),
+            fmt_opt(s.work_surface_slope_j_m2, 1.0, 1),
+            fmt_opt(s.wall_s, 1.0, 0),
+        ]);
+    }
+    for g in groups {
+        rows.push(vec![
+            format!("{} ({} seeds)", g.name, g.n_simulations),
+            g.criterion.clone().unwrap_or_default(),
+            fmt_opt(g.weibull_modulus, 1.0, 2),
+            "mean±std".into(),
+            String::new(),
+            String::new(),
+            fmt_mean_std(g, "n_particles", 1.0, 0),
+            fmt_mean_std(g, "n_broken", 1.0, 0),
+            fmt_mean_std(g, "final_stress_pa", 1e-6, 2),
+            fmt_mean_std(g, "yield_stress_pa", 1e-6, 2),
+            fmt_mean_std(g, "yield_normalised_stress", 1.0, 3),
+            fmt_mean_std(g, "yield_mean_coordination", 1.0, 2),
+            fmt_mean_std(g, "ncl_slope", 1.0, 3),
+            String::new(),
+            fmt_mean_std(g, "ncl_r2", 1.0, 3),
+            fmt_mean_std(g, "fractal_dimension", 1.0, 2),
+            fmt_mean_std(g, "work_surface_slope_j_m2", 1.0, 1),
+            fmt_mean_std(g, "wall_s", 1.0, 0),
+        ]);
+    }
+    let ncol = COLUMNS.len();
+    let mut width = vec![0usize; ncol];
+    for r in rows.iter().filter(|r| r.len() == ncol) {
+        for (w, c) in width.iter_mut().zip(r) {
+            *w = (*w).max(c.chars().count());
+        }
+    }
+    let mut text = String::new();
+    for r in &rows {
+        let line: Vec<String> = r
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let w = if r.len() == ncol { width[i] } else { 0 };
+                let pad = w.saturating_sub(c.chars().count());
+                if i == 0 || r.len() != ncol {
+                    format!("{c}{}", " ".repeat(pad))
+                } else {
+                    format!("{}{c}", " ".repeat(pad))
+                }
+            })
+            .collect();
+        text.push_str(line.join("  ").trim_end());
+        text.push('\n');
+    }
+    text
+}
+
+/// `dembreak summary DIR [--json]`: the metrics of every `*.h5` of `dir` and their mean and
+/// spread across seeds, as a JSON array (`json`) or an aligned table. Errors: `dir` unreadable.
+/// A folder without simulation files gives `[]` (JSON) or a one-line message.
+pub fn summary_main(dir: &Path, json: bool) -> Result<String, String> {
+    let sims = summarize_dir(dir)?;
+    let groups = group_summaries(&sims);
+    if json {
+        return Ok(summary_json(&sims, &groups));
+    }
+    if sims.is_empty() {
+        return Ok(format!("no simulation files (*.h5) in {}\n", dir.display()));
+    }
+    Ok(summary_table(&sims, &groups))
+}

@@ -1,0 +1,611 @@
+//! The analysis metrics on synthetic data with known answers, `summary_main` over a folder of
+//! synthetic HDF5 files written with the io writer, and `scripts/figures.py` on that folder.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use dembreak::analysis::metrics::{interpolate, mean_std};
+use dembreak::analysis::{
+    compression_law_slope, fractal_dimension, linear_fit, ncl_fit, proportional_fit,
+    size_class_counts, summary_main, yield_point,
+};
+use dembreak::breakage::{Criterion, SizeEffect, WeibullStrength};
+use dembreak::io::{
+    ContactSnapshot, ParticleSnapshot, RunInfo, SeriesRow, SimulationFile, SizeClasses, Snapshot,
+    Status, NO_PARENT,
+};
+use dembreak::oedometer::SceneConfig;
+
+/// Serialises the tests that write HDF5 files or spawn processes: HDF5 opens files without
+/// `O_CLOEXEC`, so a child spawned while another test writes would hold that file's lock.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn scratch(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dembreak-analysis-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The oedometer's stages: 125 kPa steps up to `n` * 125 kPa, Pa.
+fn stages(n: usize) -> Vec<f64> {
+    (1..=n).map(|k| 125e3 * k as f64).collect()
+}
+
+/// A compression curve made of two straight segments in log10 e against log10 sigma_v,
+/// meeting at (sigma_y, e_y), with compression slopes `pre` and `post`.
+fn two_segment_loglog(sigma: &[f64], sigma_y: f64, e_y: f64, pre: f64, post: f64) -> Vec<f64> {
+    sigma
+        .iter()
+        .map(|&s| {
+            let slope = if s < sigma_y { pre } else { post };
+            e_y * (s / sigma_y).powf(-slope)
+        })
+        .collect()
+}
+
+#[test]
+fn power_law_gives_slope_half_and_unit_r2() {
+    let sigma = stages(160);
+    let e: Vec<f64> = sigma.iter().map(|s| 600.0 * s.powf(-0.5)).collect();
+    let f = ncl_fit(&sigma, &e, 0.0).unwrap();
+    println!("power law: slope {:.12} R2 {:.12} n {}", f.slope, f.r2, f.n);
+    assert!((f.slope - 0.5).abs() < 1e-9, "slope {}", f.slope);
+    assert!((f.r2 - 1.0).abs() < 1e-9, "R2 {}", f.r2);
+    assert_eq!(f.n, 160);
+    // Beyond 5 MPa only.
+    let g = ncl_fit(&sigma, &e, 5e6).unwrap();
+    assert_eq!(g.n, 160 - 39);
+    assert!((g.slope - 0.5).abs() < 1e-9);
+    // A noisy line loses R^2, and the slope stays within the noise.
+    let noisy: Vec<f64> = e
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v * if i % 2 == 0 { 1.05 } else { 0.95 })
+        .collect();
+    let h = ncl_fit(&sigma, &noisy, 0.0).unwrap();
+    println!("noisy power law: slope {:.4} R2 {:.4}", h.slope, h.r2);
+    assert!(h.r2 < 0.999 && h.r2 > 0.5, "R2 {}", h.r2);
+    assert!((h.slope - 0.5).abs() < 0.02);
+    // The law's slope 1/(2b), b = 3/m: 0.55 for m = 3.3.
+    let law = compression_law_slope(3.3, SizeEffect::Volume).unwrap();
+    assert!((law - 3.3 / 6.0).abs() < 1e-12);
+    assert!(compression_law_slope(3.3, SizeEffect::None).is_none());
+    assert!(linear_fit(&[1.0], &[2.0]).is_none());
+}
+
+/// Diameters of a population whose N(>= d) = round(n_top 2^(k D / 3)) at the class diameters
+/// d0 2^(-k/3), k = 0..k_max, each particle jittered by up to +-2 % (within its class).
+fn fractal_population(d0: f64, n_top: f64, dim: f64, k_max: u32) -> Vec<f64> {
+    let mut d = Vec::new();
+    let mut above = 0u64;
+    for k in 0..=k_max {
+        let n_k = (n_top * (k as f64 * dim / 3.0).exp2()).round() as u64;
+        let dk = d0 * (-(k as f64) / 3.0).exp2();
+        for j in 0..(n_k - above) {
+            let jitter = 1.0 + 0.02 * (((j * 7919) % 101) as f64 / 50.0 - 1.0);
+            d.push(dk * jitter);
+        }
+        above = n_k;
+    }
+    // Interleave the order (the metric must not depend on it).
+    d.reverse();
+    d
+}
+
+#[test]
+fn fractal_population_gives_d_2_5() {
+    let d0 = 2e-3;
+    let d = fractal_population(d0, 20.0, 2.5, 9);
+    let (cd, cn) = size_class_counts(d0, &d);
+    assert_eq!(cd.len(), 10, "classes {cd:?}");
+    assert!(cn.iter().all(|&c| c >= 10), "counts {cn:?}");
+    assert_eq!(cn.iter().sum::<u64>() as usize, d.len());
+    let f = fractal_dimension(&cd, &cn, true).unwrap();
+    println!(
+        "fractal N(>=d): D {:.4} R2 {:.5} classes {} particles {}",
+        f.d,
+        f.r2,
+        f.n_classes,
+        d.len()
+    );
+    assert!((f.d - 2.5).abs() < 0.05, "D {}", f.d);
+    assert_eq!(f.n_classes, 10);
+    // With 10 grains in the top class the second class holds 8 < 10: it is left out of the
+    // fit (its grains still count in N(>= d) of the smaller classes).
+    let d_small = fractal_population(d0, 10.0, 2.5, 9);
+    let (cds, cns) = size_class_counts(d0, &d_small);
+    assert_eq!(cns[1], 8);
+    let fs = fractal_dimension(&cds, &cns, true).unwrap();
+    assert_eq!(fs.n_classes, 9);
+    assert!((fs.d - 2.5).abs() < 0.05, "D {}", fs.d);
+
+    // Per-class counts n_k ~ d^-D give the same D by the class-count method.
+    let mut d2 = Vec::new();
+    for k in 0..8u32 {
+        let n_k = (12.0 * (k as f64 * 2.5 / 3.0).exp2()).round() as usize;
+        d2.extend(std::iter::repeat_n(d0 * (-(k as f64) / 3.0).exp2(), n_k));
+    }
+    let (cd2, cn2) = size_class_counts(d0, &d2);
+    let g = fractal_dimension(&cd2, &cn2, false).unwrap();
+    println!("fractal per class: D {:.4} R2 {:.5}", g.d, g.r2);
+    assert!((g.d - 2.5).abs() < 0.05, "D {}", g.d);
+
+    // A mono-disperse sample, or two populated classes, has no fractal dimension.
+    assert!(fractal_dimension(&[d0], &[857], true).is_none());
+    assert!(fractal_dimension(&[d0, 0.8 * d0, 0.63 * d0], &[800, 50, 9], true).is_none());
+    // A steeper population gives a larger D (the fit is not fixed at 2.5).
+    let steep = fractal_population(d0, 10.0, 3.2, 6);
+    let (cd3, cn3) = size_class_counts(d0, &steep);
+    let h = fractal_dimension(&cd3, &cn3, true).unwrap();
+    assert!((h.d - 3.2).abs() < 0.05, "D {}", h.d);
+}
+
+#[test]
+fn two_segment_curve_gives_yield_at_the_kink() {
+    let sigma = stages(160); // 0.125 .. 20 MPa
+                             // (a) Straight segments in log e - log sigma, kink between two stages.
+    let sy = 7.3e6;
+    let e = two_segment_loglog(&sigma, sy, 0.70, 0.02, 0.5);
+    let y = yield_point(&sigma, &e).unwrap();
+    let err = (y.sigma_y - sy).abs() / sy;
+    println!(
+        "log-log kink: sigma_y {:.4} MPa (true 7.3, rel err {:.2e}), e_y {:.5}, slopes {:.4} / {:.4}",
+        y.sigma_y * 1e-6,
+        err,
+        y.e_y,
+        y.pre_slope,
+        y.post_slope
+    );
+    assert!(err < 1e-3, "relative error {err}");
+    assert!((y.e_y - 0.70).abs() < 1e-3);
+    assert!((y.pre_slope - 0.02).abs() < 1e-3 && (y.post_slope - 0.5).abs() < 1e-3);
+
+    // (b) Straight segments in e - log10 sigma (Casagrande's plot): the kink is not a kink
+    // of log e, the NCL bends; the fit still finds it within 10 %.
+    let (cs, cc, ey) = (0.02, 0.40, 0.70);
+    let e_lin: Vec<f64> = sigma
+        .iter()
+        .map(|&s| {
+            let c = if s < sy { cs } else { cc };
+            ey - c * (s / sy).log10()
+        })
+        .collect();
+    let y = yield_point(&sigma, &e_lin).unwrap();
+    let err = (y.sigma_y - sy).abs() / sy;
+    println!(
+        "e-log kink: sigma_y {:.4} MPa (true 7.3, rel err {:.3})",
+        y.sigma_y * 1e-6,
+        err
+    );
+    assert!(err < 0.10, "relative error {err}");
+
+    // (c) Few stages: the kink is still found with 3 points either side.
+    let few: Vec<f64> = [1e6, 2e6, 4e6, 8e6, 12e6, 16e6, 20e6].to_vec();
+    let e_few = two_segment_loglog(&few, 5e6, 0.7, 0.02, 0.5);
+    let y = yield_point(&few, &e_few).unwrap();
+    println!("7-point kink: sigma_y {:.4} MPa (true 5)", y.sigma_y * 1e-6);
+    assert!((y.sigma_y - 5e6).abs() / 5e6 < 1e-3);
+    assert!(yield_point(&few[..5], &e_few[..5]).is_none());
+
+    // (d) No yield: a Hertzian (elastic) curve e = e0 - c sigma^(2/3), and a straight line.
+    let e_el: Vec<f64> = sigma
+        .iter()
+        .map(|s| 0.75 - 0.05 * (s / 20e6).powf(2.0 / 3.0))
+        .collect();
+    assert!(yield_point(&sigma, &e_el).is_none());
+    let e_line: Vec<f64> = sigma.iter().map(|s| 0.6 * (s / 1e6).powf(-0.5)).collect();
+    assert!(yield_point(&sigma, &e_line).is_none());
+}
+
+#[test]
+fn work_is_proportional_to_new_surface() {
+    let x: Vec<f64> = (0..50).map(|i| 100.0 * i as f64).collect();
+    let y: Vec<f64> = x.iter().map(|v| 480.0 * v).collect();
+    let f = proportional_fit(&x, &y).unwrap();
+    assert!((f.slope - 480.0).abs() < 1e-9 && (f.r2 - 1.0).abs() < 1e-12);
+    // An offset line y = 480 x + c is not a proportionality: R^2 drops.
+    let y2: Vec<f64> = y.iter().map(|v| v + 1e6).collect();
+    let g = proportional_fit(&x, &y2).unwrap();
+    println!("offset line: slope {:.1} R2 {:.4}", g.slope, g.r2);
+    assert!(g.r2 < 0.9);
+    assert_eq!(interpolate(&[1.0, 2.0], &[10.0, 20.0], 1.25), Some(12.5));
+    let (m, s, n) = mean_std(&[1.0, 2.0, 3.0, f64::NAN]);
+    assert_eq!((m, n), (Some(2.0), 3));
+    assert!((s.unwrap() - 1.0).abs() < 1e-12);
+}
+
+// ---------------------------------------------------------------------------------------
+// Synthetic simulation files.
+// ---------------------------------------------------------------------------------------
+
+/// Known answers of a synthetic simulation.
+struct Synthetic {
+    name: String,
+    sigma_y: f64,
+    /// Mean characteristic stress / initial strength at the snapshot nearest yield.
+    normalised_at_yield: f64,
+}
+
+const GAMMA: f64 = 500.0; // J/m^2, work per unit new surface
+const N_TOP: f64 = 40.0; // particles of the largest class after yield
+const D_TRUE: f64 = 2.5;
+
+/// Population (diameters and class index) at stress sigma for yield stress sigma_y:
+/// the prepared n0 grains of d0 up to 1.12 sigma_y, then a fractal N(>= d_k) =
+/// N_TOP 2^(k D / 3) over K = 1 + floor(6 log2(sigma / sigma_y)) classes.
+fn population(sigma: f64, sigma_y: f64, n0: usize) -> Vec<u32> {
+    let k_count = if sigma > sigma_y {
+        1 + (6.0 * (sigma / sigma_y).log2()).floor() as u32
+    } else {
+        1
+    };
+    if k_count == 1 {
+        return vec![0; n0];
+    }
+    let mut cls = Vec::new();
+    let mut above = 0u64;
+    for k in 0..k_count {
+        let n_k = (N_TOP * (k as f64 * D_TRUE / 3.0).exp2()).round() as u64;
+        cls.extend(std::iter::repeat_n(k, (n_k - above) as usize));
+        above = n_k;
+    }
+    cls
+}
+
+/// Writes `<dir>/<name>.h5`: 160 stages of 125 kPa, log e - log sigma_v two straight
+/// segments (slopes 0.02 and 0.5) meeting at sigma_y, work W/V_s = GAMMA (S - S0)/V_s,
+/// snapshots every 1 MPa with the [`population`] and characteristic stresses
+/// 0.3 sigma0 (sigma / sigma_y) (d0 / d).
+fn write_synthetic(dir: &Path, criterion: Criterion, seed: u64, sigma_y: f64) -> Synthetic {
+    let mut cfg = SceneConfig {
+        seed,
+        ..Default::default()
+    };
+    cfg.breakage.criterion = criterion;
+    let m = cfg.breakage.weibull_modulus;
+    let name = format!("{}-m{}-s{}", criterion.name(), m, seed);
+    let d0 = cfg.sample.diameter;
+    let n0 = cfg.sample.n_particles;
+    let weibull = WeibullStrength::for_criterion(
+        criterion,
+        cfg.breakage.fmax_strength,
+        cfg.breakage.reference_diameter,
+        m,
+        cfg.breakage.size_effect,
+    )
+    .unwrap();
+    let s0 = weibull.sigma0(d0);
+    let vs = n0 as f64 * std::f64::consts::PI / 6.0 * d0.powi(3);
+    let area0 = n0 as f64 * std::f64::consts::PI * d0 * d0;
+    let mut sim = SimulationFile::create(
+        dir,
+        RunInfo {
+            name: name.clone(),
+            criterion: criterion.name().into(),
+            seed,
+            weibull_modulus: m,
+            config_yaml: serde_yaml::to_string(&cfg).unwrap(),
+        },
+    )
+    .unwrap();
+    let sigma = stages(160);
+    let e = two_segment_loglog(&sigma, sigma_y, 0.70, 0.02, 0.5);
+    let mut rows = Vec::new();
+    let (mut work, mut e_prev, mut s_prev) = (0.0, 0.75, 0.0);
+    let mut snap_index = 0u32;
+    let mut normalised_at_yield = f64::NAN;
+    let mut best = f64::INFINITY;
+    for (k, (&s, &ek)) in sigma.iter().zip(&e).enumerate() {
+        work += 0.5 * (s + s_prev) * (e_prev - ek).abs();
+        (e_prev, s_prev) = (ek, s);
+        let cls = population(s, sigma_y, n0);
+        let broken = if s > sigma_y {
+            (0.5 * n0 as f64 * (s / sigma_y - 1.0)).round() as u64
+        } else {
+            0
+        };
+        rows.push(SeriesRow {
+            sigma_v: s,
+            void_ratio: ek,
+            axial_strain: (0.75 - ek) / 1.75,
+            n_particles: cls.len() as u64,
+            n_broken: broken,
+            mean_coordination: 4.5 + 0.5 * s / sigma_y,
+            work_per_solid_volume: work,
+            surface_area: area0 + vs * work / GAMMA,
+            time: 1e-3 * (k + 1) as f64,
+            steps: 1000 * (k as u64 + 1),
+            wall_s: 2.0 * (k + 1) as f64,
+        });
+        if (k + 1) % 8 == 0 {
+            // A snapshot every 1 MPa.
+            let scale = 0.3 * s0 * s / sigma_y;
+            if (s - sigma_y).abs() < best {
+                best = (s - sigma_y).abs();
+                normalised_at_yield = 0.3 * s / sigma_y; // all particles in class 0 here
+            }
+            let snap = synthetic_snapshot(snap_index, &rows, &cls, d0, scale, &weibull, seed);
+            sim.write_snapshot(&snap).unwrap();
+            snap_index += 1;
+        }
+    }
+    sim.write_main(&rows, Status::Done, "", "max_stress")
+        .unwrap();
+    sim.consolidate().unwrap();
+    Synthetic {
+        name,
+        sigma_y,
+        normalised_at_yield,
+    }
+}
+
+fn synthetic_snapshot(
+    index: u32,
+    rows: &[SeriesRow],
+    cls: &[u32],
+    d0: f64,
+    scale: f64,
+    weibull: &WeibullStrength,
+    seed: u64,
+) -> Snapshot {
+    let last = rows.last().unwrap();
+    let n = cls.len();
+    let diam: Vec<f64> = cls
+        .iter()
+        .map(|&k| d0 * (-(k as f64) / 3.0).exp2())
+        .collect();
+    let coordination: Vec<u32> = cls.iter().map(|&k| 6u32.saturating_sub(k)).collect();
+    let char_stress: Vec<f64> = diam.iter().map(|d| scale * d0 / d).collect();
+    let strength: Vec<f64> = diam
+        .iter()
+        .enumerate()
+        .map(|(i, &d)| weibull.draw(d, seed, i as u64))
+        .collect();
+    let particles = ParticleSnapshot {
+        id: (0..n as u64).collect(),
+        position: (0..n)
+            .map(|i| {
+                let t = i as f64 * 2.399;
+                let r = 9e-3 * ((i as f64 + 0.5) / n as f64).sqrt();
+                [r * t.cos(), r * t.sin(), 20e-3 * (i as f64 / n as f64)]
+            })
+            .collect(),
+        radius: diam.iter().map(|d| 0.5 * d).collect(),
+        velocity: vec![[0.0; 3]; n],
+        strength: strength.clone(),
+        stress: char_stress
+            .iter()
+            .map(|&c| [c, 0.0, 0.0, c, 0.0, c])
+            .collect(),
+        char_stress: char_stress.clone(),
+        coordination: coordination.clone(),
+        parent: cls
+            .iter()
+            .map(|&k| if k == 0 { NO_PARENT } else { 0 })
+            .collect(),
+        generation: cls.to_vec(),
+    };
+    // Size classes.
+    let k_max = *cls.iter().max().unwrap();
+    let mut sizes = SizeClasses::default();
+    let total_r3: f64 = diam.iter().map(|d| d.powi(3)).sum();
+    for k in 0..=k_max {
+        let members: Vec<usize> = (0..n).filter(|&i| cls[i] == k).collect();
+        if members.is_empty() {
+            continue;
+        }
+        let c = members.len() as f64;
+        sizes.diameter.push(d0 * (-(k as f64) / 3.0).exp2());
+        sizes.count.push(members.len() as u64);
+        sizes
+            .mass_fraction
+            .push(members.iter().map(|&i| diam[i].powi(3)).sum::<f64>() / total_r3);
+        sizes
+            .mean_coordination
+            .push(members.iter().map(|&i| coordination[i] as f64).sum::<f64>() / c);
+        let loaded: Vec<usize> = members
+            .iter()
+            .copied()
+            .filter(|&i| coordination[i] > 1)
+            .collect();
+        sizes.mean_char_stress.push(if loaded.is_empty() {
+            f64::NAN
+        } else {
+            loaded.iter().map(|&i| char_stress[i]).sum::<f64>() / loaded.len() as f64
+        });
+        sizes
+            .mean_strength
+            .push(members.iter().map(|&i| strength[i]).sum::<f64>() / c);
+    }
+    Snapshot {
+        index,
+        sigma_v: last.sigma_v,
+        void_ratio: last.void_ratio,
+        step: last.steps,
+        time: last.time,
+        particles,
+        contacts: ContactSnapshot::default(),
+        sizes,
+    }
+}
+
+/// Three synthetic runs: q with seeds 1 and 2 (a group), fmax with seed 1.
+fn synthetic_dir(test: &str) -> (PathBuf, Vec<Synthetic>) {
+    let dir = scratch(test);
+    let sims = vec![
+        write_synthetic(&dir, Criterion::Q, 1, 8.3e6),
+        write_synthetic(&dir, Criterion::Q, 2, 9.4e6),
+        write_synthetic(&dir, Criterion::Fmax, 1, 6.6e6),
+    ];
+    (dir, sims)
+}
+
+const REQUIRED_KEYS: [&str; 14] = [
+    "name",
+    "criterion",
+    "seed",
+    "weibull_modulus",
+    "yield_stress_pa",
+    "yield_normalised_stress",
+    "ncl_slope",
+    "ncl_r2",
+    "fractal_dimension",
+    "final_stress_pa",
+    "n_particles",
+    "n_broken",
+    "stop_reason",
+    "wall_s",
+];
+
+#[test]
+fn summary_of_synthetic_files_has_the_keys_and_the_known_answers() {
+    let _g = serial();
+    let t0 = std::time::Instant::now();
+    let (dir, truth) = synthetic_dir("summary");
+    // A file that is not a simulation is reported, not fatal.
+    std::fs::write(dir.join("junk.h5"), b"not hdf5").unwrap();
+    let text = summary_main(&dir, true).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let items = v.as_array().unwrap();
+    let sims: Vec<&serde_json::Value> = items.iter().filter(|o| o["group"] == false).collect();
+    let groups: Vec<&serde_json::Value> = items.iter().filter(|o| o["group"] == true).collect();
+    assert_eq!(sims.len(), 4);
+    assert_eq!(groups.len(), 1, "{text}");
+    let junk = sims.iter().find(|o| o["name"] == "junk").unwrap();
+    assert!(junk["error"].is_string());
+    for t in &truth {
+        let o = sims.iter().find(|o| o["name"] == t.name.as_str()).unwrap();
+        for key in REQUIRED_KEYS {
+            assert!(o.get(key).is_some(), "{}: key {key} missing", t.name);
+        }
+        let f = |k: &str| o[k].as_f64().unwrap_or_else(|| panic!("{k} is {}", o[k]));
+        let sy = f("yield_stress_pa");
+        println!(
+            "{}: sigma_y {:.4} MPa (true {:.2}), normalised {:.4} (true {:.4}), Z_y {:.3}, \
+             NCL {:.4} R2 {:.6} law {:.3}, D {:.4} R2 {:.4}, W/dS {:.2} J/m2 R2 {:.6}",
+            t.name,
+            sy * 1e-6,
+            t.sigma_y * 1e-6,
+            f("yield_normalised_stress"),
+            t.normalised_at_yield,
+            f("yield_mean_coordination"),
+            f("ncl_slope"),
+            f("ncl_r2"),
+            f("ncl_law_slope"),
+            f("fractal_dimension"),
+            f("fractal_r2"),
+            f("work_surface_slope_j_m2"),
+            f("work_surface_r2"),
+        );
+        assert!((sy - t.sigma_y).abs() / t.sigma_y < 1e-3);
+        assert!((f("yield_normalised_stress") - t.normalised_at_yield).abs() < 1e-9);
+        // The mean characteristic stress is 0.3 sigma0 sigma_v / sigma_y before yield: the
+        // interpolation at sigma_y gives 0.3.
+        assert!((f("yield_normalised_stress_interp") - 0.3).abs() < 1e-9);
+        // Z = 4.5 + 0.5 sigma / sigma_y is 5 at yield.
+        assert!((f("yield_mean_coordination") - 5.0).abs() < 1e-3);
+        assert!((f("ncl_slope") - 0.5).abs() < 1e-9 && (f("ncl_r2") - 1.0).abs() < 1e-9);
+        assert!((f("ncl_law_slope") - 0.55).abs() < 1e-12);
+        assert!((f("fractal_dimension") - D_TRUE).abs() < 0.05);
+        assert!((f("work_surface_slope_j_m2") - GAMMA).abs() < 1e-6 * GAMMA);
+        assert!((f("work_surface_r2") - 1.0).abs() < 1e-9);
+        assert!((f("final_stress_pa") - 20e6).abs() < 1.0);
+        assert_eq!(o["stop_reason"], "max_stress");
+        assert_eq!(o["wall_s"].as_f64(), Some(320.0));
+        assert_eq!(o["snapshots"].as_array().unwrap().len(), 20);
+        // D is defined at every snapshot with >= 3 classes of >= 10 particles.
+        let evo = o["snapshots"].as_array().unwrap();
+        let last = evo.last().unwrap();
+        assert_eq!(last["fractal_dimension"], o["fractal_dimension"]);
+        assert!(evo[0]["fractal_dimension"].is_null());
+    }
+    let g = groups[0];
+    assert_eq!(g["name"], "q-m3.3");
+    assert_eq!(g["n_simulations"], 2);
+    let mean = g["mean"]["yield_stress_pa"].as_f64().unwrap();
+    let std = g["std"]["yield_stress_pa"].as_f64().unwrap();
+    let true_std = (8.3e6f64 - 9.4e6).abs() / 2f64.sqrt();
+    println!(
+        "group q-m3.3: yield {:.4} +- {:.4} MPa (true 8.85 +- {:.4})",
+        mean * 1e-6,
+        std * 1e-6,
+        true_std * 1e-6
+    );
+    assert!((mean - 8.85e6).abs() / 8.85e6 < 1e-3);
+    assert!((std - true_std).abs() / true_std < 0.01);
+
+    // The table names every simulation and the group.
+    let table = summary_main(&dir, false).unwrap();
+    println!("{table}");
+    for t in &truth {
+        assert!(table.contains(&t.name));
+    }
+    assert!(table.contains("q-m3.3 (2 seeds)"));
+    // An empty folder gives an empty array; a missing one an error.
+    let empty = scratch("summary-empty");
+    assert_eq!(summary_main(&empty, true).unwrap().trim(), "[]");
+    assert!(summary_main(&empty.join("missing"), true).is_err());
+    println!("summary test {:.1} s", t0.elapsed().as_secs_f64());
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&empty);
+}
+
+/// The figures `scripts/figures.py` writes.
+const FIGURES: [&str; 9] = [
+    "fig1_compression.png",
+    "fig3_normalised_stress.png",
+    "fig4_psd.png",
+    "fig5_fractal.png",
+    "fig6_fractal_evolution.png",
+    "fig7_work_surface.png",
+    "fig9_coordination.png",
+    "fig10_stress_strength.png",
+    "fig11_class_stress.png",
+];
+
+#[test]
+fn figures_script_writes_every_png() {
+    let _g = serial();
+    let probe = Command::new("python3")
+        .args(["-c", "import h5py, numpy, matplotlib"])
+        .output();
+    match probe {
+        Ok(o) if o.status.success() => {}
+        _ => {
+            println!("SKIPPED: python3 with h5py, numpy and matplotlib is not available");
+            return;
+        }
+    }
+    let (dir, _) = synthetic_dir("figures");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/figures.py");
+    let t0 = std::time::Instant::now();
+    let out = Command::new("python3")
+        .arg(&script)
+        .arg(&dir)
+        .env("MPLBACKEND", "Agg")
+        .output()
+        .unwrap();
+    println!(
+        "figures.py: {:.1} s\n{}{}",
+        t0.elapsed().as_secs_f64(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "figures.py failed");
+    for f in FIGURES {
+        let p = dir.join(f);
+        let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        println!("{f}: {} bytes", bytes.len());
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{f} is not a PNG");
+        assert!(bytes.len() > 5000, "{f}: only {} bytes", bytes.len());
+    }
+    // DEMBREAK_KEEP_FIGURES=1 keeps the folder to look at the figures.
+    if std::env::var_os("DEMBREAK_KEEP_FIGURES").is_none() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
