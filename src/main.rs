@@ -64,6 +64,14 @@ enum Command {
     },
     /// Times the benchmark oedometer scenes (see docs/benchmark.md).
     Bench(BenchArgs),
+    /// Metrics of every simulation of a campaign folder (see docs/analysis.md).
+    Summary {
+        /// Campaign output folder (its *.h5 files).
+        dir: PathBuf,
+        /// A JSON array instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run one simulation of a scene YAML file, printing each stage.
     Sim {
         /// Scene YAML file (the schema of a campaign's `base`).
@@ -205,6 +213,16 @@ fn main() -> ExitCode {
             }
         },
         Command::Status { dir } => match campaign::cmd_status(&dir) {
+            Ok(s) => {
+                print!("{s}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("dembreak: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Command::Summary { dir, json } => match dembreak::analysis::summary_main(&dir, json) {
             Ok(s) => {
                 print!("{s}");
                 ExitCode::SUCCESS
