@@ -331,7 +331,7 @@ impl Simulation {
     /// Replaces the given particles by their fragments.
     fn break_particles(&mut self, broken: &[(usize, [f64; 3], f64)]) {
         let b = self.config.breakage.clone();
-        let w = self.weibull.clone().expect("breakage on");
+        let w = self.weibull.expect("breakage on");
         let seed = self.config.seed;
         let p = &self.world.particles;
         let mut keep = vec![true; p.len()];
@@ -382,7 +382,9 @@ impl Simulation {
         let r = self.stage_inner(deadline);
         self.wall_s = start_wall + t0.elapsed().as_secs_f64();
         match r {
-            Ok(rec) => {
+            Ok(mut rec) => {
+                // The record is built before this stage's time is added.
+                rec.wall_s = self.wall_s;
                 self.series.push(rec);
                 self.check_stop();
             }
