@@ -327,7 +327,7 @@ impl Profile {
             ("integrate (kick, drift, walls)", c.integrate.seconds()),
             ("neighbour rebuild", c.neighbour_rebuild.seconds()),
             ("pair forces", c.pair_forces.seconds()),
-            ("gather + second kick", c.gather.seconds()),
+            ("walls + second kick", c.gather.seconds()),
         ];
         let counted: f64 = stages.iter().map(|s| s.1).sum();
         stages.push(("other (outside the timers)", self.wall_s - counted));

@@ -29,9 +29,10 @@ pub struct Counters {
     pub integrate: Timer,
     /// Neighbour-list rebuilds (hierarchical grid search and contact-history transfer).
     pub neighbour_rebuild: Timer,
-    /// Pair (sphere–sphere) Hertz–Mindlin forces.
+    /// Pair (sphere–sphere) Hertz–Mindlin forces, added to both particles of each pair.
     pub pair_forces: Timer,
-    /// Per-particle gather of pair forces, wall contacts, body forces, damping and second half kick.
+    /// Per-particle pass after the pair forces: wall contacts, body forces, damping and the
+    /// second half kick (the pair forces are added to the particles by the pair pass).
     pub gather: Timer,
     /// Number of neighbour-list rebuilds.
     pub rebuilds: u64,

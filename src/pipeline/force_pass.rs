@@ -464,6 +464,10 @@ impl World {
         if !FRICTION {
             // No history: an empty slice stands for it in the splits below.
             self.pairs.shear.clear();
+        } else if self.pairs.shear.len() != keys.len() {
+            // Friction switched on since the last build (e.g. a wall's): no history yet.
+            self.pairs.shear.clear();
+            self.pairs.shear.resize(keys.len(), [0.0; 3]);
         }
 
         if self.segments.count() == 1 {

@@ -286,14 +286,16 @@ impl World {
         self.update_time_step();
     }
 
-    /// Reorders particles by the cells of a coarse grid (z, then y, then x), so that
-    /// neighbours are close in memory. Contact history follows the particles.
+    /// Reorders particles along a Morton (Z-order) curve through cells of edge 2 r_min, so
+    /// that particles close in space are mostly close in memory, at every scale of a
+    /// polydisperse packing (the pair pass then works on a few cache-resident blocks at a
+    /// time). Contact history follows the particles. Ties keep the current order.
     pub fn sort_spatially(&mut self) {
         let n = self.particles.len();
         if n < 2 {
             return;
         }
-        let h = 2.0 * self.particles.max_radius();
+        let h = 2.0 * self.particles.min_radius();
         let pos = &self.particles.position;
         let mut lo = [f64::INFINITY; 3];
         for x in pos {
@@ -305,8 +307,9 @@ impl World {
             .iter()
             .enumerate()
             .map(|(k, x)| {
-                let c = [0, 1, 2].map(|a| ((x[a] - lo[a]) / h) as u64);
-                ((c[2] << 42) | (c[1] << 21) | c[0], k as u32)
+                // Cell coordinates, 21 bits per axis (farther cells share the last one).
+                let c = [0, 1, 2].map(|a| (((x[a] - lo[a]) / h) as u64).min((1 << 21) - 1));
+                (morton3(c), k as u32)
             })
             .collect();
         keyed.sort_unstable();
@@ -671,5 +674,39 @@ impl World {
             return f64::INFINITY;
         }
         (res / p.len() as f64) / (cf / nc as f64)
+    }
+}
+
+/// Spreads the low 21 bits of `v` to every third bit (bit b goes to bit 3b).
+fn spread_bits3(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | (x << 32)) & 0x001f_0000_0000_ffff;
+    x = (x | (x << 16)) & 0x001f_0000_ff00_00ff;
+    x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+    x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+    x = (x | (x << 2)) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// Morton (Z-order) index of cell `c` = (x, y, z), 21 bits per axis: bits interleaved as
+/// ... z1 y1 x1 z0 y0 x0.
+fn morton3(c: [u64; 3]) -> u64 {
+    spread_bits3(c[0]) | (spread_bits3(c[1]) << 1) | (spread_bits3(c[2]) << 2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn morton_interleaves_bits() {
+        assert_eq!(morton3([1, 0, 0]), 1);
+        assert_eq!(morton3([0, 1, 0]), 2);
+        assert_eq!(morton3([0, 0, 1]), 4);
+        assert_eq!(morton3([3, 5, 6]), 0b110_101_011);
+        let m = (1u64 << 21) - 1;
+        assert_eq!(morton3([m, m, m]), (1u64 << 63) - 1);
+        // Along one axis the order is the coordinate order.
+        assert!((0..100).all(|k| morton3([k, 7, 3]) < morton3([k + 1, 7, 3])));
     }
 }
