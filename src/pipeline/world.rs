@@ -286,16 +286,23 @@ impl World {
         self.update_time_step();
     }
 
-    /// Reorders particles along a Morton (Z-order) curve through cells of edge 2 r_min, so
-    /// that particles close in space are mostly close in memory, at every scale of a
-    /// polydisperse packing (the pair pass then works on a few cache-resident blocks at a
-    /// time). Contact history follows the particles. Ties keep the current order.
+    /// Reorders particles so that particles close in space are mostly close in memory (the
+    /// pair pass then works on a few cache-resident blocks at a time). Contact history follows
+    /// the particles; ties keep the current order.
+    ///
+    /// - Size ratio r_max / r_min <= 2: by the cells of a grid of edge 2 r_max, z, then y, then
+    ///   x (every particle's partners lie within the neighbouring layers of cells);
+    /// - wider size ranges: along a Morton (Z-order) curve through cells of edge 2 r_min, which
+    ///   keeps locality at every scale (coarse cells would hold thousands of fines in arbitrary
+    ///   order).
     pub fn sort_spatially(&mut self) {
         let n = self.particles.len();
         if n < 2 {
             return;
         }
-        let h = 2.0 * self.particles.min_radius();
+        let (r_min, r_max) = (self.particles.min_radius(), self.particles.max_radius());
+        let morton = r_max > 2.0 * r_min;
+        let h = 2.0 * if morton { r_min } else { r_max };
         let pos = &self.particles.position;
         let mut lo = [f64::INFINITY; 3];
         for x in pos {
@@ -309,7 +316,12 @@ impl World {
             .map(|(k, x)| {
                 // Cell coordinates, 21 bits per axis (farther cells share the last one).
                 let c = [0, 1, 2].map(|a| (((x[a] - lo[a]) / h) as u64).min((1 << 21) - 1));
-                (morton3(c), k as u32)
+                let key = if morton {
+                    morton3(c)
+                } else {
+                    (c[2] << 42) | (c[1] << 21) | c[0]
+                };
+                (key, k as u32)
             })
             .collect();
         keyed.sort_unstable();
