@@ -174,6 +174,20 @@ fn bench_cmd(a: BenchArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// Prints a command's text, or its error (exit status 2: bad input).
+fn printed(r: Result<String, String>) -> ExitCode {
+    match r {
+        Ok(s) => {
+            print!("{s}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("dembreak: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn report(r: Result<campaign::RunSummary, String>) -> ExitCode {
     match r {
         Ok(s) => {
@@ -202,43 +216,10 @@ fn main() -> ExitCode {
             log,
         } => report(campaign::cmd_run(&file, out, threads, restart, log)),
         Command::Resume { dir, threads, log } => report(campaign::cmd_resume(&dir, threads, log)),
-        Command::Validate { file } => match campaign::cmd_validate(&file) {
-            Ok(s) => {
-                print!("{s}");
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("dembreak: {e}");
-                ExitCode::from(2)
-            }
-        },
-        Command::Status { dir } => match campaign::cmd_status(&dir) {
-            Ok(s) => {
-                print!("{s}");
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("dembreak: {e}");
-                ExitCode::from(2)
-            }
-        },
-        Command::Summary { dir, json } => match dembreak::analysis::summary_main(&dir, json) {
-            Ok(s) => {
-                print!("{s}");
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("dembreak: {e}");
-                ExitCode::from(2)
-            }
-        },
-        Command::Bench(a) => match bench_cmd(a) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("dembreak: {e}");
-                ExitCode::from(2)
-            }
-        },
+        Command::Validate { file } => printed(campaign::cmd_validate(&file)),
+        Command::Status { dir } => printed(campaign::cmd_status(&dir)),
+        Command::Summary { dir, json } => printed(dembreak::analysis::summary_main(&dir, json)),
+        Command::Bench(a) => printed(bench_cmd(a).map(|()| String::new())),
         Command::Sim {
             scene,
             out,

@@ -138,6 +138,22 @@ pub struct Checkpoint {
     pub prep: PrepReport,
 }
 
+/// The strength distribution of a scene's criterion (None when breakage is off).
+fn strength_distribution(cfg: &SceneConfig) -> Result<Option<WeibullStrength>, String> {
+    let b = &cfg.breakage;
+    if !b.enabled {
+        return Ok(None);
+    }
+    WeibullStrength::for_criterion(
+        b.criterion,
+        b.fmax_strength,
+        b.reference_diameter,
+        b.weibull_modulus,
+        b.size_effect,
+    )
+    .map(Some)
+}
+
 /// Cross-section of the cylinder, m2.
 fn area(cfg: &SceneConfig) -> f64 {
     std::f64::consts::PI * 0.25 * cfg.sample.cylinder_diameter.powi(2)
@@ -148,18 +164,7 @@ impl Simulation {
     pub fn new(config: SceneConfig) -> Result<Self, String> {
         let t0 = Instant::now();
         let (mut world, prep) = sample::prepare(&config)?;
-        let b = &config.breakage;
-        let weibull = if b.enabled {
-            Some(WeibullStrength::for_criterion(
-                b.criterion,
-                b.fmax_strength,
-                b.reference_diameter,
-                b.weibull_modulus,
-                b.size_effect,
-            )?)
-        } else {
-            None
-        };
+        let weibull = strength_distribution(&config)?;
         let seed = config.seed;
         for k in 0..world.particles.len() {
             let d = 2.0 * world.particles.radius[k];
@@ -203,18 +208,7 @@ impl Simulation {
 
     /// A simulation continuing from a checkpoint.
     pub fn from_checkpoint(c: Checkpoint) -> Result<Self, String> {
-        let b = &c.config.breakage;
-        let weibull = if b.enabled {
-            Some(WeibullStrength::for_criterion(
-                b.criterion,
-                b.fmax_strength,
-                b.reference_diameter,
-                b.weibull_modulus,
-                b.size_effect,
-            )?)
-        } else {
-            None
-        };
+        let weibull = strength_distribution(&c.config)?;
         Ok(Self {
             world: World::from_state(c.world)?,
             config: c.config,
