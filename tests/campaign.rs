@@ -140,6 +140,45 @@ fn expansion_gives_uniquely_named_simulations_with_their_parameters() {
         dembreak::oedometer::config::ReleaseMode::None
     );
 
+    // Variants: named sets applied together, one at a time, times the other lists.
+    let text_v = format!(
+        "{text}variants:\n  ref: {{}}\n  fast: {{numerics.dt_safety: 0.4, breakage.separation_steps: 50}}\n"
+    );
+    let cv = Campaign::from_spec(file, &CampaignSpec::parse(file, &text_v).unwrap()).unwrap();
+    assert_eq!(cv.simulations.len(), 16);
+    let fast = cv
+        .simulations
+        .iter()
+        .find(|s| s.name == "sigma1-m10-s7-fast")
+        .expect("named by its variant label");
+    assert_eq!(fast.variant.as_deref(), Some("fast"));
+    assert_eq!(fast.scene.numerics.dt_safety, 0.4);
+    assert_eq!(fast.scene.breakage.separation_steps, 50);
+    let reference = cv
+        .simulations
+        .iter()
+        .find(|s| s.name == "sigma1-m10-s7-ref")
+        .unwrap();
+    let mut back = reference.scene.clone();
+    back.seed = spec.base.seed;
+    back.breakage.criterion = spec.base.breakage.criterion;
+    back.breakage.weibull_modulus = spec.base.breakage.weibull_modulus;
+    assert_eq!(back, spec.base, "an empty variant is the base");
+    for (bad, what) in [
+        ("  x: {numerics.dt_safty: 0.3}\n", "variants.x"),
+        ("  x: {numerics.dt_safety: 3}\n", "must lie in (0, 1]"),
+        ("  x: 0.3\n", "must be a mapping"),
+        ("  x: {seed: 3}\n", "has its own list"),
+        ("  x y: {}\n", "plain name"),
+    ] {
+        let t = format!("{text}variants:\n{bad}");
+        let e = CampaignSpec::parse(file, &t)
+            .and_then(|sp| Campaign::from_spec(file, &sp))
+            .expect_err(bad)
+            .to_string();
+        assert!(e.contains(what), "{bad}: {e}");
+    }
+
     // The hash follows the resolved values, not the formatting.
     let reformatted = text.replace("seeds: [1, 7]", "seeds:\n  - 1\n  - 7");
     let c3 = Campaign::from_spec(file, &CampaignSpec::parse(file, &reformatted).unwrap()).unwrap();

@@ -1,9 +1,9 @@
 //! Expansion of a campaign into its simulations: the Cartesian product of criteria, Weibull
-//! moduli, seeds and the `sweep:` values, each a resolved and validated [`SceneConfig`] with a
-//! stable readable name.
+//! moduli, seeds, the `variants:` and the `sweep:` values, each a resolved and validated
+//! [`SceneConfig`] with a stable readable name.
 //!
-//! Naming: `<criterion>-m<modulus>-s<seed>` followed by one `-<key><value>` per sweep key in
-//! file order (`q-m3.3-s1-dt_safety0.1`), where `<key>` is the last segment of the dotted
+//! Naming: `<criterion>-m<modulus>-s<seed>`, then `-<label>` of the variant (if any), then
+//! one `-<key><value>` per sweep key in file order (`q-m3.3-s1-dt_safety0.1`), where `<key>` is the last segment of the dotted
 //! path (the whole path with `.` replaced by `_` when two sweep paths share a last segment).
 //! Numbers are written shortest: integers as integers, 1e-3 <= |x| < 1e6 in decimal, others
 //! in exponent form (`1e-9`, `2.5e7`).
@@ -34,7 +34,10 @@ pub struct SimSpec {
     pub seed: u64,
     /// Weibull modulus m.
     pub weibull_modulus: f64,
-    /// The sweep values of this simulation: (dotted key path, value), in file order.
+    /// The variant's label, if the campaign has `variants:`.
+    pub variant: Option<String>,
+    /// The settings of this simulation beyond criterion, modulus and seed: the variant's
+    /// (dotted key path, value) pairs, then the sweep values, in file order.
     pub sweep: Vec<(String, Value)>,
     /// The resolved scene (validated).
     pub scene: SceneConfig,
@@ -277,6 +280,67 @@ impl Campaign {
             }
             sweep.push((path.to_string(), list.clone()));
         }
+        // Variants: plain labels, each a mapping of valid scalar settings.
+        let mut variants: Vec<(Option<String>, Vec<(String, Value)>)> = Vec::new();
+        for (label, set) in &spec.variants {
+            let Some(label) = label.as_str().filter(|l| is_plain_name(l)) else {
+                return Err(err(
+                    "variants".into(),
+                    format!(
+                        "label {}: must be a plain name (letters, digits, `-`, `_`, `.`, `+`)",
+                        value_text(label)
+                    ),
+                ));
+            };
+            let at = format!("variants.{label}");
+            let Value::Mapping(set) = set else {
+                return Err(err(
+                    at,
+                    format!(
+                        "{}: must be a mapping of dotted key paths to values, e.g. \
+                         {{numerics.dt_safety: 0.3}} ({{}} for the base itself)",
+                        value_text(set)
+                    ),
+                ));
+            };
+            let mut settings = Vec::new();
+            for (key, v) in set {
+                let Some(path) = key.as_str() else {
+                    return Err(err(
+                        at,
+                        format!("key {}: must be a dotted key path", value_text(key)),
+                    ));
+                };
+                let vat = format!("{at}.{path}");
+                if let Some((_, list)) = RESERVED.iter().find(|(p, _)| *p == path) {
+                    return Err(err(
+                        vat,
+                        format!("`{path}` has its own list: use the top-level key `{list}`"),
+                    ));
+                }
+                if spec.sweep.contains_key(key) {
+                    return Err(err(
+                        vat,
+                        format!("`{path}` is also swept under `sweep:`: set it in one place"),
+                    ));
+                }
+                if matches!(v, Value::Sequence(_) | Value::Mapping(_) | Value::Tagged(_)) {
+                    return Err(err(
+                        vat,
+                        format!("{}: variant values must be scalars", value_text(v)),
+                    ));
+                }
+                settings.push((path.to_string(), v.clone()));
+            }
+            let scene = apply_settings(&spec.base, &settings).map_err(|m| err(at.clone(), m))?;
+            scene
+                .validate()
+                .map_err(|m| err(at.clone(), format!("not allowed: {m}")))?;
+            variants.push((Some(label.to_string()), settings));
+        }
+        if variants.is_empty() {
+            variants.push((None, Vec::new()));
+        }
         // Labels of the sweep keys in names.
         let mut last_count: BTreeMap<&str, usize> = BTreeMap::new();
         for (p, _) in &sweep {
@@ -314,9 +378,16 @@ impl Campaign {
         for &criterion in &criteria {
             for &m in &moduli {
                 for &seed in &seeds {
-                    for combo in &combos {
+                    for ((variant, vset), combo) in variants
+                        .iter()
+                        .flat_map(|v| combos.iter().map(move |c| (v, c)))
+                    {
                         let mut name =
                             format!("{}-m{}-s{}", criterion.name(), format_number(m), seed);
+                        if let Some(label) = variant {
+                            name.push('-');
+                            name.push_str(label);
+                        }
                         let mut settings = vec![
                             ("seed".to_string(), Value::from(seed)),
                             (
@@ -325,7 +396,8 @@ impl Campaign {
                             ),
                             ("breakage.weibull_modulus".to_string(), Value::from(m)),
                         ];
-                        let mut sim_sweep = Vec::new();
+                        let mut sim_sweep = vset.clone();
+                        settings.extend(vset.iter().cloned());
                         for (k, &i) in combo.iter().enumerate() {
                             let v = sweep[k].1[i].clone();
                             name.push('-');
@@ -362,6 +434,7 @@ impl Campaign {
                             criterion,
                             seed,
                             weibull_modulus: m,
+                            variant: variant.clone(),
                             sweep: sim_sweep,
                             scene,
                         });

@@ -53,7 +53,11 @@ pub struct ManifestSim {
     pub weibull_modulus: f64,
     /// Largest target stress, Pa.
     pub max_stress: f64,
-    /// Sweep values (dotted key path -> value).
+    /// The variant's label (campaigns with `variants:`), else absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub variant: Option<String>,
+    /// Settings beyond criterion, seed and modulus: the variant's and the sweep values
+    /// (dotted key path -> value).
     pub sweep: serde_json::Map<String, serde_json::Value>,
 }
 
@@ -113,6 +117,7 @@ fn manifest_sim(s: &SimSpec) -> ManifestSim {
         seed: s.seed,
         weibull_modulus: s.weibull_modulus,
         max_stress: s.scene.stop.max_stress,
+        variant: s.variant.clone(),
         sweep,
     }
 }

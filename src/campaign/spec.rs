@@ -11,6 +11,9 @@
 //! weibull_moduli: [3.3]
 //! sweep:                      # dotted key paths into the base scene -> values
 //!   numerics.dt_safety: [0.1, 0.2]
+//! variants:                   # named one-at-a-time settings (label -> key path -> value)
+//!   ref: {}
+//!   dt03: {numerics.dt_safety: 0.3}
 //! ```
 
 use crate::breakage::Criterion;
@@ -83,6 +86,12 @@ pub struct CampaignSpec {
     /// non-empty list of scalar values, in file order. Default: none.
     #[serde(default)]
     pub sweep: serde_yaml::Mapping,
+    /// Named variants: label -> mapping of dotted key paths to scalar values, applied to the
+    /// base together (not as a product). Each variant multiplies the other lists; its label
+    /// ends the simulation name. An empty mapping (`ref: {}`) is the base itself. Default:
+    /// none (one unnamed variant, the base).
+    #[serde(default)]
+    pub variants: serde_yaml::Mapping,
 }
 
 /// Deserialises YAML text strictly into `T`; an error carries the key path where it
