@@ -16,6 +16,9 @@ use serde_yaml::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// (dotted key path, value) settings of a scene.
+type Settings = Vec<(String, Value)>;
+
 /// Keys that have their own sweep list and may not appear under `sweep:`.
 const RESERVED: [(&str, &str); 3] = [
     ("seed", "seeds"),
@@ -281,7 +284,7 @@ impl Campaign {
             sweep.push((path.to_string(), list.clone()));
         }
         // Variants: plain labels, each a mapping of valid scalar settings.
-        let mut variants: Vec<(Option<String>, Vec<(String, Value)>)> = Vec::new();
+        let mut variants: Vec<(Option<String>, Settings)> = Vec::new();
         for (label, set) in &spec.variants {
             let Some(label) = label.as_str().filter(|l| is_plain_name(l)) else {
                 return Err(err(
