@@ -20,6 +20,11 @@ use rayon::prelude::*;
 const SEARCH_CHUNK: usize = 512;
 /// Largest number of cells one level may hold; coarser cells are used beyond it.
 const MAX_CELLS_PER_LEVEL: usize = 1 << 25;
+/// Most cells per particle of a level (a dense monodisperse packing has about 1-2 cells of
+/// 2 r + skin per grain, so this never enlarges the cells of a well-populated level).
+const CELLS_PER_ITEM: usize = 8;
+/// Fewest cells a level may be given by the per-particle cap.
+const MIN_CELLS_PER_LEVEL: usize = 64;
 
 #[derive(Clone, Debug, Default)]
 struct Level {
@@ -88,11 +93,34 @@ impl HierarchicalGrid {
         }
         self.origin = lo;
         self.levels.resize_with(n_levels, Level::default);
+        // Level of every particle: the lowest whose nominal cell h_0 2^l is at least
+        // 2 r + skin wide.
+        self.level_of.resize(n, 0);
+        for lev in self.levels.iter_mut() {
+            lev.r_max = 0.0;
+            lev.count = 0;
+        }
+        for k in 0..n {
+            let need = 2.0 * radius[k] + skin;
+            let mut l = 0usize;
+            while l + 1 < n_levels && h0 * ((1u64 << l) as f64) < need {
+                l += 1;
+            }
+            let lev = &mut self.levels[l];
+            lev.r_max = lev.r_max.max(radius[k]);
+            lev.count += 1;
+            self.level_of[k] = l as u8;
+        }
+        // Cells of each level: the nominal size, enlarged (by 1.5x steps) until the level has
+        // at most CELLS_PER_ITEM cells per particle on it (and MAX_CELLS_PER_LEVEL). Larger
+        // cells never lose a pair; they only keep a sparse level (a few fines spread over the
+        // whole sample) from costing a dense grid of the sample's volume at every rebuild.
         for (l, lev) in self.levels.iter_mut().enumerate() {
+            let cap = (CELLS_PER_ITEM * lev.count).clamp(MIN_CELLS_PER_LEVEL, MAX_CELLS_PER_LEVEL);
             let mut cell = h0 * (1u64 << l) as f64;
             loop {
                 let dims = [0, 1, 2].map(|a| ((hi[a] - lo[a]) / cell) as usize + 1);
-                if dims[0] * dims[1] * dims[2] <= MAX_CELLS_PER_LEVEL {
+                if dims[0] * dims[1] * dims[2] <= cap {
                     lev.dims = dims;
                     break;
                 }
@@ -100,22 +128,11 @@ impl HierarchicalGrid {
             }
             lev.cell = cell;
             lev.inv_cell = 1.0 / cell;
-            lev.r_max = 0.0;
-            lev.count = 0;
         }
-        // Level and cell of every particle.
-        self.level_of.resize(n, 0);
+        // Cell of every particle.
         self.cell_of.resize(n, 0);
         for k in 0..n {
-            let need = 2.0 * radius[k] + skin;
-            let mut l = 0usize;
-            while l + 1 < n_levels && self.levels[l].cell < need {
-                l += 1;
-            }
-            let lev = &mut self.levels[l];
-            lev.r_max = lev.r_max.max(radius[k]);
-            lev.count += 1;
-            self.level_of[k] = l as u8;
+            let lev = &self.levels[self.level_of[k] as usize];
             let c = [0, 1, 2]
                 .map(|a| (((pos[k][a] - lo[a]) * lev.inv_cell) as usize).min(lev.dims[a] - 1));
             self.cell_of[k] = ((c[2] * lev.dims[1] + c[1]) * lev.dims[0] + c[0]) as u32;
@@ -274,6 +291,35 @@ mod tests {
             g.build(&pos, &radius, skin, &mut keys);
             assert_eq!(g.n_levels(), levels, "skin {skin}");
             assert_eq!(keys, brute(&pos, &radius, skin), "skin {skin}");
+        }
+    }
+
+    #[test]
+    fn a_sparse_fine_level_gets_coarse_cells_and_loses_no_pair() {
+        // 400 grains of 1 mm and 5 fines of 10 um in a 20 mm box: the fines' nominal cells
+        // (2 r_min + skin = 21 um) would give ~9e8 cells over the box (capped at 2^25);
+        // the per-particle cap gives their level at most max(8 x 5, 64) cells.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut pos: Vec<Vec3> = Vec::new();
+        let mut radius = Vec::new();
+        for k in 0..405 {
+            pos.push([
+                0.02 * rng.gen::<f64>(),
+                0.02 * rng.gen::<f64>(),
+                0.02 * rng.gen::<f64>(),
+            ]);
+            radius.push(if k < 400 { 5e-4 } else { 5e-6 });
+        }
+        let mut g = HierarchicalGrid::default();
+        let mut keys = Vec::new();
+        g.build(&pos, &radius, 1e-6, &mut keys);
+        assert_eq!(keys, brute(&pos, &radius, 1e-6));
+        let l0 = &g.levels[0];
+        assert_eq!(l0.count, 5);
+        assert!(l0.dims.iter().product::<usize>() <= 64, "{:?}", l0.dims);
+        for lev in &g.levels {
+            let cells: usize = lev.dims.iter().product();
+            assert!(cells <= (CELLS_PER_ITEM * lev.count).max(MIN_CELLS_PER_LEVEL));
         }
     }
 }

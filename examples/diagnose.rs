@@ -1,0 +1,46 @@
+//! Diagnoses a checkpoint: runs its next stage for at most SECONDS and prints, every check,
+//! the particle count, smallest radius, deepest generation, time step, active sibling
+//! releases and the neighbour-list rebuild rate.
+//! Usage: cargo run --release --example diagnose -- FILE.ckpt [SECONDS]
+use dembreak::oedometer::Simulation;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let path = std::path::Path::new(&args[1]);
+    let secs: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(60.0);
+    let mut sim = Simulation::load_checkpoint(path).unwrap();
+    sim.config.stop.wall_clock_s = Some(sim.wall_s + secs);
+    let report = |sim: &Simulation, tag: &str| {
+        let w = &sim.world;
+        let p = &w.particles;
+        let rmin = p.radius.iter().copied().fold(f64::INFINITY, f64::min);
+        let gmax = p.generation.iter().copied().max().unwrap_or(0);
+        let mut hist = vec![0usize; gmax as usize + 1];
+        for &g in &p.generation {
+            hist[g as usize] += 1;
+        }
+        println!(
+            "{tag}: N {} broken {} r_min {:.3e} gen max {} hist {:?} dt {:.3e} releases {} steps {} rebuilds {}",
+            p.len(),
+            sim.n_broken,
+            rmin,
+            gmax,
+            hist,
+            w.dt,
+            w.release.len(),
+            w.steps,
+            w.counters.rebuilds
+        );
+    };
+    report(&sim, "start");
+    let t0 = std::time::Instant::now();
+    let rec = sim.run_stage().cloned();
+    report(&sim, &format!("after {:.1} s", t0.elapsed().as_secs_f64()));
+    if let Some(r) = rec {
+        println!(
+            "stage: target {:.4e} sigma {:.4e} stage_broken {} timeouts {}",
+            r.target, r.sigma_v, r.stage_broken, r.equilibrium_timeouts
+        );
+    }
+    println!("stop {:?}", sim.stop);
+}

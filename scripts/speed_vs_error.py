@@ -1,0 +1,284 @@
+#!/usr/bin/env python3
+"""Speed against error for a campaign of one-at-a-time variants (campaigns/speed-vs-error.yaml).
+
+Usage: python3 scripts/speed_vs_error.py DIR [--reference ref]
+
+Reads DIR/manifest.json, DIR/summary.json (written by `dembreak summary DIR --json`) and the
+/series of every DIR/<name>.h5, and writes into DIR:
+  table.md    one row per variant: speed-up and errors against the reference, mean over the
+              seeds that both finished, with the seed-to-seed spread of the reference beside;
+  table.json  the same numbers, and the per-seed values;
+  pareto.png  speed-up against the error in e(sigma_v), one point per variant, Pareto front.
+
+Definitions (each variant against the reference of the SAME seed):
+  speed-up (cost)  particle-steps of the reference / particle-steps of the variant, where the
+                   particle-steps of a run are sum over stages of N_stage x steps of the stage
+                   (deterministic: does not depend on the machine's load);
+  speed-up (wall)  wall seconds of the reference / wall seconds of the variant (noisy on a
+                   shared machine: runs overlap in a thread pool);
+  e error          max over the reference's stages of |e_var(s) - e_ref(s)| / e_ref(s), with
+                   e_var interpolated linearly in log(s) at the reference's stresses s, over
+                   the stress range both runs cover (sample preparation included: e at the
+                   first stage);
+  yield error      |sigma_y,var - sigma_y,ref| / sigma_y,ref (yield from `dembreak summary`);
+  NCL slope error  |slope_var - slope_ref| / slope_ref;
+  D error          |D_var - D_ref| (fractal dimension of the final snapshot, absolute);
+  N error          |N_var - N_ref| / N_ref (final particle count).
+The reference's own seed-to-seed spread (max |x_seed - mean| / mean over seeds, D absolute)
+is the noise floor: a variant's error well below it is not a real difference.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import h5py
+import numpy as np
+
+
+def series(path):
+    with h5py.File(path, "r") as f:
+        g = f["series"]
+        return {k: np.asarray(g[k][...]) for k in g.keys()}
+
+
+def particle_steps(s):
+    steps = s["steps"].astype(float)
+    n = s["n_particles"].astype(float)
+    d = np.diff(np.concatenate([[0.0], steps]))
+    return float(np.sum(n * d))
+
+
+def e_error(ref, var):
+    """Max relative difference of e at the reference's stresses (log-stress interpolation)."""
+    sr, er = ref["sigma_v"], ref["void_ratio"]
+    sv, ev = var["sigma_v"], var["void_ratio"]
+    ok = (sr > 0) & np.isfinite(sr)
+    sr, er = sr[ok], er[ok]
+    okv = (sv > 0) & np.isfinite(sv)
+    sv, ev = sv[okv], ev[okv]
+    if len(sv) < 2 or len(sr) == 0:
+        return float("nan")
+    order = np.argsort(sv)
+    sv, ev = sv[order], ev[order]
+    inside = (sr >= sv[0]) & (sr <= sv[-1])
+    if not inside.any():
+        return float("nan")
+    e_at = np.interp(np.log(sr[inside]), np.log(sv), ev)
+    return float(np.max(np.abs(e_at - er[inside]) / er[inside]))
+
+
+def rel(a, b):
+    if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)) or b == 0:
+        return float("nan")
+    return abs(a - b) / abs(b)
+
+
+def absdiff(a, b):
+    if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)):
+        return float("nan")
+    return abs(a - b)
+
+
+def fmean(xs):
+    xs = [x for x in xs if x is not None and math.isfinite(x)]
+    return sum(xs) / len(xs) if xs else float("nan")
+
+
+def spread(xs, absolute=False):
+    xs = [x for x in xs if x is not None and math.isfinite(x)]
+    if len(xs) < 2:
+        return float("nan")
+    m = sum(xs) / len(xs)
+    d = max(abs(x - m) for x in xs)
+    return d if absolute else (d / abs(m) if m != 0 else float("nan"))
+
+
+def fmt(x, kind="pct"):
+    if x is None or not math.isfinite(x):
+        return "-"
+    if kind == "pct":
+        return f"{100 * x:.2f} %"
+    if kind == "x":
+        return f"{x:.2f}x"
+    return f"{x:.3f}"
+
+
+METRICS = [
+    ("e_error", "max e error", "pct"),
+    ("yield_error", "yield error", "pct"),
+    ("ncl_error", "NCL slope error", "pct"),
+    ("d_error", "D error (abs)", "num"),
+    ("n_error", "final N error", "pct"),
+]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("dir")
+    ap.add_argument("--reference", default="ref", help="label of the reference variant")
+    a = ap.parse_args()
+    d = a.dir
+    manifest = json.load(open(os.path.join(d, "manifest.json")))
+    summary_path = os.path.join(d, "summary.json")
+    if not os.path.exists(summary_path):
+        sys.exit(f"{summary_path} missing: run `dembreak summary {d} --json > {summary_path}`")
+    summary = {s["name"]: s for s in json.load(open(summary_path))}
+    runs = {}  # (variant, seed) -> record
+    variants = []
+    for sim in manifest["simulations"]:
+        v = sim.get("variant")
+        if v is None:
+            sys.exit(f"{sim['name']}: the campaign has no variants")
+        if v not in variants:
+            variants.append(v)
+        s = summary.get(sim["name"])
+        path = os.path.join(d, sim["file"])
+        if s is None or s.get("status") != "done" or not os.path.exists(path):
+            runs[(v, sim["seed"])] = {
+                "name": sim["name"],
+                "status": s.get("status") if s else "missing",
+                "stop_reason": s.get("stop_reason") if s else None,
+            }
+            continue
+        ser = series(path)
+        runs[(v, sim["seed"])] = {
+            "name": sim["name"],
+            "status": "done",
+            "stop_reason": s.get("stop_reason"),
+            "series": ser,
+            "wall_s": s.get("wall_s"),
+            "particle_steps": particle_steps(ser),
+            "yield": s.get("yield_stress_pa"),
+            "ncl": s.get("ncl_slope"),
+            "D": s.get("fractal_dimension"),
+            "N": s.get("n_particles"),
+            "final_stress": s.get("final_stress_pa"),
+        }
+    if a.reference not in variants:
+        sys.exit(f"no variant labelled {a.reference!r}: labels are {variants}")
+    seeds = sorted({k[1] for k in runs})
+    ref_done = {sd: runs[(a.reference, sd)] for sd in seeds
+                if runs.get((a.reference, sd), {}).get("status") == "done"}
+    rows = []
+    for v in variants:
+        per_seed = []
+        failed = []
+        for sd in seeds:
+            r = runs.get((v, sd))
+            if r is None:
+                continue
+            if r["status"] != "done":
+                failed.append(f"s{sd}: {r['status']}")
+                continue
+            ref = ref_done.get(sd)
+            if ref is None:
+                continue
+            per_seed.append({
+                "seed": sd,
+                "speedup_cost": ref["particle_steps"] / r["particle_steps"],
+                "speedup_wall": (ref["wall_s"] / r["wall_s"]) if r["wall_s"] else float("nan"),
+                "e_error": e_error(ref["series"], r["series"]),
+                "yield_error": rel(r["yield"], ref["yield"]),
+                "ncl_error": rel(r["ncl"], ref["ncl"]),
+                "d_error": absdiff(r["D"], ref["D"]),
+                "n_error": rel(r["N"], ref["N"]),
+                "yield_mpa": (r["yield"] or float("nan")) / 1e6,
+                "final_n": r["N"],
+                "final_stress_mpa": r["final_stress"] / 1e6,
+                "wall_s": r["wall_s"],
+                "particle_steps": r["particle_steps"],
+            })
+        row = {"variant": v, "seeds": len(per_seed), "failed": failed, "per_seed": per_seed}
+        for k in ["speedup_cost", "speedup_wall", "yield_mpa", "final_n", "wall_s"] + [
+                m[0] for m in METRICS]:
+            row[k] = fmean([p[k] for p in per_seed])
+        row["e_error_max"] = max([p["e_error"] for p in per_seed], default=float("nan"))
+        rows.append(row)
+    refs = list(ref_done.values())
+    noise = {
+        "e_error": fmean([e_error(r1["series"], r2["series"])
+                          for i, r1 in enumerate(refs) for r2 in refs[i + 1:]]),
+        "yield_error": spread([r["yield"] for r in refs]),
+        "ncl_error": spread([r["ncl"] for r in refs]),
+        "d_error": spread([r["D"] for r in refs], absolute=True),
+        "n_error": spread([r["N"] for r in refs]),
+    }
+    # Pareto front on (speed-up by cost, max e error over seeds): not dominated by another.
+    pts = [(r["variant"], r["speedup_cost"], r["e_error_max"]) for r in rows
+           if math.isfinite(r["speedup_cost"]) and math.isfinite(r["e_error_max"])]
+    front = set()
+    for v, s, e in pts:
+        if not any((s2 >= s and e2 <= e) and (s2 > s or e2 < e) for _, s2, e2 in pts):
+            front.add(v)
+    for r in rows:
+        r["pareto"] = r["variant"] in front
+
+    lines = [
+        f"# Speed against error: {manifest['name']}",
+        "",
+        f"Reference: `{a.reference}`; seeds {', '.join(str(s) for s in seeds)}; "
+        f"{len(ref_done)} reference runs finished. Each error is the mean over the seeds of "
+        "the variant against the reference of the same seed (definitions: "
+        "scripts/speed_vs_error.py). `*` marks the Pareto front (speed-up by cost against "
+        "the worst seed's e error).",
+        "",
+        "| variant | seeds | speed-up (cost) | speed-up (wall) | max e error (worst seed) | "
+        + " | ".join(m[1] for m in METRICS[1:]) + " | yield (MPa) | final N | failed |",
+        "|---|---|---|---|---|" + "---|" * (len(METRICS) - 1) + "---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['variant']}{' *' if r['pareto'] else ''} | {r['seeds']} | "
+            f"{fmt(r['speedup_cost'], 'x')} | {fmt(r['speedup_wall'], 'x')} | "
+            f"{fmt(r['e_error'])} ({fmt(r['e_error_max'])}) | "
+            + " | ".join(fmt(r[m[0]], m[2]) for m in METRICS[1:])
+            + f" | {fmt(r['yield_mpa'], 'num')} | {fmt(r['final_n'], 'num')} | "
+            f"{'; '.join(r['failed']) or ''} |")
+    lines += [
+        "",
+        "Seed-to-seed spread of the reference (the noise floor): "
+        + ", ".join(f"{name} {fmt(noise[k], kind)}" for k, name, kind in METRICS)
+        + " (e: mean pairwise max e difference between seeds).",
+        "",
+    ]
+    with open(os.path.join(d, "table.md"), "w") as f:
+        f.write("\n".join(lines))
+    with open(os.path.join(d, "table.json"), "w") as f:
+        json.dump({"reference": a.reference, "seeds": seeds, "noise": noise, "rows": rows},
+                  f, indent=1, default=lambda x: None)
+    print("\n".join(lines))
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    for r in rows:
+        es = [p["e_error"] for p in r["per_seed"] if math.isfinite(p["e_error"])]
+        ss = [p["speedup_cost"] for p in r["per_seed"]]
+        if not es:
+            continue
+        x, y = r["speedup_cost"], r["e_error_max"] * 100
+        ax.errorbar(x, y, xerr=[[x - min(ss)], [max(ss) - x]],
+                    yerr=[[y - min(es) * 100], [0]], fmt="o" if r["pareto"] else "s",
+                    color="C3" if r["pareto"] else "C0", ms=5, capsize=2)
+        ax.annotate(r["variant"], (x, y), textcoords="offset points", xytext=(4, 4),
+                    fontsize=8)
+    fr = sorted([(s, e * 100) for v, s, e in pts if v in front])
+    if fr:
+        ax.plot(*zip(*fr), "--", color="C3", lw=1, label="Pareto front")
+    if math.isfinite(noise["e_error"]):
+        ax.axhline(noise["e_error"] * 100, color="grey", lw=0.8, ls=":",
+                   label="seed-to-seed e difference")
+    ax.set_xscale("log")
+    ax.set_xlabel("speed-up against the reference (particle-steps ratio)")
+    ax.set_ylabel("max relative error in e(sigma_v), worst seed (%)")
+    ax.set_title("Speed against error (bars: range over seeds)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(d, "pareto.png"), dpi=120)
+
+
+if __name__ == "__main__":
+    main()
