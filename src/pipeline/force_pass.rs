@@ -787,12 +787,25 @@ impl World {
                             + (wn[0] + wn[1] + wn[2])
                             + (x[0] + x[1] + x[2]);
                         let i = base + k;
-                        if !probe.is_finite() && (flag.kind == 0 || i < flag.slot) {
-                            *flag = ChunkFlag {
-                                slot: i,
-                                kind: 1,
-                                wall: 0,
+                        if !probe.is_finite() {
+                            // A grain whose own position, velocity or spin was already
+                            // non-finite before its forces (the source) is reported before
+                            // the grains it made non-finite through their contacts.
+                            let own = !(is_finite(x) && is_finite(v) && is_finite(w));
+                            let kind = if own { 3 } else { 1 };
+                            let replace = match (kind, flag.kind) {
+                                (_, 0) => true,
+                                (3, 3) | (1, 1 | 2) => i < flag.slot,
+                                (3, _) => true,
+                                _ => false,
                             };
+                            if replace {
+                                *flag = ChunkFlag {
+                                    slot: i,
+                                    kind,
+                                    wall: 0,
+                                };
+                            }
                         }
                     }
                 },
@@ -814,13 +827,19 @@ impl World {
             wall.moment = m;
             wall.n_contacts = cnt;
         }
-        if let Some(fl) = self.flags.iter().find(|f| f.kind != 0) {
+        let source = self.flags.iter().find(|f| f.kind == 3);
+        if let Some(fl) = source.or_else(|| self.flags.iter().find(|f| f.kind != 0)) {
             let id = self.particles.id[fl.slot];
             return Err(match fl.kind {
                 1 => super::StepError::NonFinite {
                     id,
                     step: self.steps + 1,
-                    what: "force, torque, velocity, spin or position",
+                    what: "force or torque",
+                },
+                3 => super::StepError::NonFinite {
+                    id,
+                    step: self.steps + 1,
+                    what: "position, velocity or spin",
                 },
                 _ => super::StepError::Escaped {
                     id,

@@ -45,8 +45,10 @@ pub(super) struct WallAcc {
 
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct ChunkFlag {
-    /// Lowest slot with a problem in the chunk, and the problem (0 none, 1 non-finite, 2 escape;
-    /// at one slot an escape is reported before a non-finite value).
+    /// Lowest slot with a problem in the chunk, and the problem (0 none, 1 non-finite force or
+    /// torque, 2 escape, 3 non-finite own position, velocity or spin; at one slot an escape is
+    /// reported before a non-finite force; kind 3, the source of a NaN that spreads through
+    /// contacts within the step, is reported before the others at any slot).
     pub slot: usize,
     pub kind: u8,
     pub wall: usize,
