@@ -8,7 +8,8 @@ use std::fmt;
 pub enum StepError {
     /// A force, torque, position, velocity or spin became NaN or infinite.
     NonFinite {
-        /// Stable id of the first (lowest-slot) particle affected.
+        /// Stable id of the particle: the lowest-slot one whose own position, velocity or spin
+        /// was non-finite (the source), else the lowest-slot one whose force or torque was.
         id: u64,
         /// Step number at which it was found.
         step: u64,
