@@ -23,7 +23,8 @@ say() { echo "bench-peers.sh: $*" >&2; }
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
-command_line="scripts/bench-peers.sh${*:+ $*}"
+command_line="scripts/bench-peers.sh"
+for a in "$@"; do command_line+=" $(printf '%q' "$a")"; done
 
 ns=${BENCH_N:-both}
 rounds=${BENCH_ROUNDS:-}
@@ -117,24 +118,23 @@ commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 dirty=$(git status --porcelain -- src Cargo.toml Cargo.lock 2>/dev/null | head -n 1)
 dembreak_version="$("$dembreak" --version 2>/dev/null | awk '{print $2}' | first_line || true) (git $commit${dirty:+, src modified})"
 meta=$work/meta.json
-python3 - "$meta" <<PY
-import json, sys
+BM_DATE=$(date -u '+%Y-%m-%d %H:%M UTC') BM_NPROC=$(nproc) \
+BM_CPU=$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //' || echo unknown) \
+BM_LOAD=$(cut -d' ' -f1-3 /proc/loadavg) BM_DEMBREAK=$dembreak_version \
+BM_RUSTC=$(rustc --version 2>/dev/null || echo "rustc unknown") \
+BM_LAMMPS=${lammps_version:-unknown} BM_LAMMPS_DEB=$(dpkg-query -W -f='${Version}' lammps 2>/dev/null || echo none) \
+BM_LIGGGHTS=${liggghts_version:-unknown} BM_LIGGGHTS_DEB=$(dpkg-query -W -f='${Version}' liggghts 2>/dev/null || echo none) \
+BM_WALLFAC=$wallfac BM_COMMAND=$command_line BM_ROUNDS=$rounds BM_QUICK=$quick BM_NOTE=$note \
+python3 - "$meta" <<'PY'
+import json, os, sys
+e = os.environ
 json.dump({
-    "date": "$(date -u '+%Y-%m-%d %H:%M UTC')",
-    "nproc": "$(nproc)",
-    "cpu_model": """$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //' || echo unknown)""",
-    "load_start": "$(cut -d' ' -f1-3 /proc/loadavg)",
-    "dembreak_version": """$dembreak_version""",
-    "rustc": """$(rustc --version 2>/dev/null || echo rustc unknown)""",
-    "lammps_version": """${lammps_version:-unknown}""",
-    "lammps_deb": "$(dpkg-query -W -f='${Version}' lammps 2>/dev/null || echo none)",
-    "liggghts_version": """${liggghts_version:-unknown}""",
-    "liggghts_deb": "$(dpkg-query -W -f='${Version}' liggghts 2>/dev/null || echo none)",
-    "lammps_wallfac": float("$wallfac"),
-    "command": """$command_line""",
-    "rounds": $rounds,
-    "quick": bool($quick),
-    "note": """$note""",
+    "date": e["BM_DATE"], "nproc": e["BM_NPROC"], "cpu_model": e["BM_CPU"],
+    "load_start": e["BM_LOAD"], "dembreak_version": e["BM_DEMBREAK"], "rustc": e["BM_RUSTC"],
+    "lammps_version": e["BM_LAMMPS"], "lammps_deb": e["BM_LAMMPS_DEB"],
+    "liggghts_version": e["BM_LIGGGHTS"], "liggghts_deb": e["BM_LIGGGHTS_DEB"],
+    "lammps_wallfac": float(e["BM_WALLFAC"]), "command": e["BM_COMMAND"],
+    "rounds": int(e["BM_ROUNDS"]), "quick": e["BM_QUICK"] == "1", "note": e["BM_NOTE"],
 }, open(sys.argv[1], "w"), indent=1)
 PY
 
@@ -193,9 +193,10 @@ for n in $ns; do
 done
 
 # ---------------------------------------------------------------- 5. report
-python3 - "$meta" <<PY
-import json, sys
-m = json.load(open(sys.argv[1])); m["load_end"] = "$(cut -d' ' -f1-3 /proc/loadavg)"
+BM_LOAD=$(cut -d' ' -f1-3 /proc/loadavg) python3 - "$meta" <<'PY'
+import json, os, sys
+m = json.load(open(sys.argv[1]))
+m["load_end"] = os.environ["BM_LOAD"]
 json.dump(m, open(sys.argv[1], "w"), indent=1)
 PY
 status=0
