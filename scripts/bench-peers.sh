@@ -155,8 +155,10 @@ steps_of() {  # N -> "warmup timed"
 run_one() {  # code N round
     local code=$1 n=$2 r=$3 nwarm nmeas log tf rc
     read -r nwarm nmeas <<< "$(steps_of "$n")"
-    # shellcheck disable=SC1090
-    . "$work/oedo$n.env"
+    local Rc ZTOP
+    Rc=$(sed -n 's/^Rc=//p' "$work/oedo$n.env")
+    ZTOP=$(sed -n 's/^ZTOP=//p' "$work/oedo$n.env")
+    [[ -n "$Rc" && -n "$ZTOP" ]] || die "$work/oedo$n.env lacks Rc or ZTOP (rerun make_inputs.py)"
     log=$work/${code}_${n}_r$r.log
     tf=$work/${code}_${n}_r$r.time
     say "round $r/$rounds, N = $n: $code ($nwarm warm-up + $nmeas timed steps)"
