@@ -100,14 +100,14 @@ impl HierarchicalGrid {
             lev.r_max = 0.0;
             lev.count = 0;
         }
-        for k in 0..n {
-            let need = 2.0 * radius[k] + skin;
+        for (k, &r) in radius.iter().enumerate() {
+            let need = 2.0 * r + skin;
             let mut l = 0usize;
             while l + 1 < n_levels && h0 * ((1u64 << l) as f64) < need {
                 l += 1;
             }
             let lev = &mut self.levels[l];
-            lev.r_max = lev.r_max.max(radius[k]);
+            lev.r_max = lev.r_max.max(r);
             lev.count += 1;
             self.level_of[k] = l as u8;
         }
@@ -131,10 +131,10 @@ impl HierarchicalGrid {
         }
         // Cell of every particle.
         self.cell_of.resize(n, 0);
-        for k in 0..n {
+        for (k, x) in pos.iter().enumerate() {
             let lev = &self.levels[self.level_of[k] as usize];
-            let c = [0, 1, 2]
-                .map(|a| (((pos[k][a] - lo[a]) * lev.inv_cell) as usize).min(lev.dims[a] - 1));
+            let c =
+                [0, 1, 2].map(|a| (((x[a] - lo[a]) * lev.inv_cell) as usize).min(lev.dims[a] - 1));
             self.cell_of[k] = ((c[2] * lev.dims[1] + c[1]) * lev.dims[0] + c[0]) as u32;
         }
         // Counting sort per level.
