@@ -90,27 +90,68 @@ struct BenchArgs {
     /// One JSON object per line per scene × thread count (stage timers go to stderr).
     #[arg(long)]
     json: bool,
-    /// Scenes: a (857 spheres), b (20 000 spheres), c (polydisperse 16:1), all, or a list `a,c`.
-    #[arg(long, default_value = "all")]
-    scene: String,
+    /// Scenes: a (857 spheres), b (20 000 spheres), c (polydisperse 16:1), d (polydisperse
+    /// 32:1), nN (generated lattice box of N spheres, e.g. n1e4), all (a,b,c), scaling
+    /// (n1e3,n1e4,n1e5), sizes (b,n1e4,c,d), or a list `a,c` [default: all; with --memory
+    /// scaling; with --features a].
+    #[arg(long)]
+    scene: Option<String>,
     /// Thread counts, comma-separated (default: 1 and the number of cores).
     #[arg(long, value_delimiter = ',')]
     threads_list: Option<Vec<usize>>,
-    /// Timed steps of every scene (default: a 50 000, b 5 000, c 5 000).
+    /// Timed steps of every scene (default: a 50 000, b, c, d 5 000, nN 2e7/N in 200..50 000;
+    /// with --features the scene's default / 5; with --memory 100).
     #[arg(long)]
     steps: Option<u64>,
-    /// Untimed warm-up steps of every scene (default: a 5 000, b 5 000, c 2 000).
+    /// Untimed warm-up steps of every scene (default: a 5 000, b 5 000, c, d 2 000, nN 1 000).
     #[arg(long)]
     warmup: Option<u64>,
     /// Skip the untimed stage-timer run.
     #[arg(long)]
     no_profile: bool,
+    /// Repeat the timed runs in R alternating rounds (each scene warmed once) and print the
+    /// medians and spreads, the scaling with N, the cost per contact against the size range
+    /// and the speed-up over one thread.
+    #[arg(long, value_name = "R")]
+    rounds: Option<usize>,
+    /// Time the step with each feature (gravity, viscous damping, local damping, friction,
+    /// per-step output) off against on but numerically zero, on the first scene, first thread
+    /// count, in --rounds rounds (default 3).
+    #[arg(long)]
+    features: bool,
+    /// Peak resident memory of each scene, each in a fresh process, and the fit of bytes per
+    /// particle and per contact over the lattice scenes.
+    #[arg(long)]
+    memory: bool,
+    /// (internal) Measure the memory of one scene in this process and print it as JSON.
+    #[arg(long, hide = true, value_name = "SCENE")]
+    memory_child: Option<String>,
+    /// Also write everything measured as one JSON document to this file.
+    #[arg(long, value_name = "FILE")]
+    json_out: Option<PathBuf>,
     /// Instead of timing, regenerate a packing (only `poly16`) and write it to --out-dir.
     #[arg(long, value_name = "NAME")]
     make_packing: Option<String>,
     /// Directory the generated packing is written to (default: data/packings of the source tree).
     #[arg(long)]
     out_dir: Option<PathBuf>,
+}
+
+fn one_scene(list: &str) -> Result<Scene, String> {
+    let s = Scene::parse_list(list)?;
+    if s.len() != 1 {
+        return Err(format!("`{list}`: expected a single scene"));
+    }
+    Ok(s[0])
+}
+
+fn write_json_out(path: &Option<PathBuf>, doc: serde_json::Value) -> Result<(), String> {
+    if let Some(p) = path {
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
+        std::fs::write(p, text + "\n").map_err(|e| format!("{}: {e}", p.display()))?;
+        eprintln!("wrote {}", p.display());
+    }
+    Ok(())
 }
 
 fn bench_cmd(a: BenchArgs) -> Result<(), String> {
@@ -135,22 +176,110 @@ fn bench_cmd(a: BenchArgs) -> Result<(), String> {
         );
         return Ok(());
     }
+    let args: Vec<String> = std::env::args().collect();
+    let command = args.join(" ");
+    if let Some(key) = a.memory_child {
+        let p = bench::memory_child(one_scene(&key)?, a.steps.unwrap_or(100))?;
+        println!("{}", serde_json::to_string(&p).expect("serialisable point"));
+        return Ok(());
+    }
+    if let Some(t) = &a.threads_list {
+        if t.contains(&0) {
+            return Err("--threads-list: thread counts must be >= 1".into());
+        }
+    }
+    if a.memory {
+        let list = Scene::parse_list(a.scene.as_deref().unwrap_or("scaling"))?;
+        let exe = std::env::current_exe().map_err(|e| format!("current_exe: {e}"))?;
+        let steps = a.steps.unwrap_or(100);
+        let pts = bench::memory_run(&exe, &list, steps, |p| {
+            eprintln!(
+                "{}: N = {}, VmHWM = {} KiB",
+                p.scene, p.particles, p.vm_hwm_kib
+            )
+        })?;
+        print!("{}", bench::memory_table(&pts));
+        return write_json_out(
+            &a.json_out,
+            serde_json::json!({
+                "command": command,
+                "memory": pts,
+                "fits": bench::memory_fits(&pts),
+            }),
+        );
+    }
+    if a.features {
+        let scene = one_scene(a.scene.as_deref().unwrap_or("a"))?;
+        let threads = a.threads_list.as_ref().map_or(1, |t| t[0]);
+        let steps = a.steps.unwrap_or(scene.timed_steps() / 5);
+        let warm = a.warmup.unwrap_or(scene.warmup_steps());
+        let rounds = a.rounds.unwrap_or(3);
+        println!(
+            "features on scene {} ({}), {threads} thread(s), {steps} timed steps per run, {rounds} round(s)",
+            scene.key(),
+            scene.description()
+        );
+        let runs = bench::run_features(scene, threads, steps, warm, rounds, |r| {
+            eprintln!(
+                "round {} {:<34} {:>9.1} ns/particle-step",
+                r.round, r.label, r.ns_per_particle_step
+            )
+        })?;
+        print!("{}", bench::features_table(&runs));
+        return write_json_out(
+            &a.json_out,
+            serde_json::json!({"command": command, "scene": scene.key(), "threads": threads, "features": runs}),
+        );
+    }
     let opts = BenchOptions {
-        scenes: Scene::parse_list(&a.scene)?,
+        scenes: Scene::parse_list(a.scene.as_deref().unwrap_or("all"))?,
         threads: a.threads_list.unwrap_or_else(bench::default_threads),
         steps: a.steps,
         warmup: a.warmup,
         profile: !a.no_profile,
     };
-    if opts.threads.contains(&0) {
-        return Err("--threads-list: thread counts must be >= 1".into());
-    }
     let json = a.json;
+    if let Some(rounds) = a.rounds {
+        if !json {
+            println!("{}", bench::table_header());
+        }
+        let series = bench::run_rounds(&opts, rounds, |k, r| {
+            if json {
+                println!("{}", serde_json::to_string(r).expect("serialisable result"));
+            } else {
+                println!("{} (round {k})", bench::table_row(r));
+            }
+        })?;
+        let mut text = format!("\n{}", bench::series_table(&series));
+        for t in &opts.threads {
+            for tab in [
+                bench::scaling_table(&series, *t),
+                bench::size_range_table(&series, *t),
+            ] {
+                if !tab.is_empty() {
+                    text.push_str(&format!("\n{tab}"));
+                }
+            }
+        }
+        let sp = bench::speedup_table(&series);
+        if !sp.is_empty() {
+            text.push_str(&format!("\n{sp}"));
+        }
+        if json {
+            eprint!("{text}");
+        } else {
+            print!("{text}");
+        }
+        return write_json_out(
+            &a.json_out,
+            serde_json::json!({"command": command, "rounds": rounds, "series": series}),
+        );
+    }
     if !json {
         println!("{}", bench::table_header());
     }
     let mut profiles = Vec::new();
-    bench::run_bench(
+    let report = bench::run_bench(
         &opts,
         |r| {
             if json {
@@ -171,7 +300,10 @@ fn bench_cmd(a: BenchArgs) -> Result<(), String> {
     for t in profiles {
         print!("\n{t}");
     }
-    Ok(())
+    write_json_out(
+        &a.json_out,
+        serde_json::json!({"command": command, "results": report.results}),
+    )
 }
 
 /// Prints a command's text, or its error (exit status 2: bad input).

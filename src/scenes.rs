@@ -1,5 +1,6 @@
 //! Fixed scenes: the benchmark oedometer shared with the peer codes, loaded from the dense
-//! packings shipped in `data/packings/`.
+//! packings shipped in `data/packings/`, the polydisperse oedometers (16:1 stored, 32:1
+//! derived from it) and the generated jittered-lattice boxes of the scaling benchmark.
 
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::{IntegrationParameters, Material};
@@ -144,11 +145,38 @@ pub fn cylinder_radius(world: &World) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// Vertical stress on the top platen (wall 1) of an oedometer built by this module, Pa
-/// (compression positive): the platen force over pi R^2, R the cylinder radius.
-pub fn platen_stress(world: &World) -> f64 {
+/// Horizontal cross-section of the sample of a scene built by this module, m2: pi R^2 with R
+/// the radius of its cylinder wall, or for a box of planes (no cylinder) the product of the
+/// spans between its planes of normal ±x and ±y (NaN if neither exists).
+pub fn platen_area(world: &World) -> f64 {
     let rc = cylinder_radius(world);
-    wall_stress(&world.walls[1], std::f64::consts::PI * rc * rc)
+    if rc.is_finite() {
+        return std::f64::consts::PI * rc * rc;
+    }
+    let span = |axis: usize| {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for w in &world.walls {
+            if let WallShape::Plane { point, normal } = w.shape {
+                if normal[axis].abs() > 1.0 - 1e-12 {
+                    lo = lo.min(point[axis]);
+                    hi = hi.max(point[axis]);
+                }
+            }
+        }
+        hi - lo
+    };
+    let a = span(0) * span(1);
+    if a > 0.0 && a.is_finite() {
+        a
+    } else {
+        f64::NAN
+    }
+}
+
+/// Vertical stress on the top platen (wall 1) of a scene built by this module, Pa
+/// (compression positive): the platen force over [`platen_area`].
+pub fn platen_stress(world: &World) -> f64 {
+    wall_stress(&world.walls[1], platen_area(world))
 }
 
 /// Radius of the oedometer cylinder of the polydisperse benchmark packing `poly16`, m.
@@ -244,7 +272,6 @@ impl PolyPackingSpec {
 /// drawn position (ChaCha8 seeded by `spec.seed`) that overlaps no grain placed before and
 /// no wall. Returns the packing (z_top = H0).
 pub fn insert_poly_grains(spec: &PolyPackingSpec) -> Result<Packing, String> {
-    use rand::{Rng, SeedableRng};
     let classes = spec.size_classes();
     let mut radii: Vec<f64> = Vec::new();
     for &(d, n) in &classes {
@@ -256,6 +283,24 @@ pub fn insert_poly_grains(spec: &PolyPackingSpec) -> Result<Packing, String> {
         .sum();
     let rc = spec.cylinder_radius;
     let h0 = vs / (spec.insertion_fraction * std::f64::consts::PI * rc * rc);
+    let spheres = insert_into_cylinder(Vec::new(), &radii, rc, h0, spec.seed)
+        .map_err(|e| format!("{e} at solid fraction {}", spec.insertion_fraction))?;
+    Ok(Packing { spheres, z_top: h0 })
+}
+
+/// Random sequential insertion of spheres of radii `radii` (m, in order) into the cylinder
+/// x^2 + y^2 <= (`rc` - r)^2, r <= z <= `h` - r, around the spheres `existing` (x, y, z, r):
+/// each sphere takes the first uniformly drawn position (ChaCha8 seeded by `seed`: x, y, z per
+/// try) that overlaps no sphere placed before and no wall. Returns `existing` followed by the
+/// new spheres.
+pub fn insert_into_cylinder(
+    existing: Vec<[f64; 4]>,
+    radii: &[f64],
+    rc: f64,
+    h0: f64,
+    seed: u64,
+) -> Result<Vec<[f64; 4]>, String> {
+    use rand::{Rng, SeedableRng};
     let r_max = radii.iter().copied().fold(0.0, f64::max);
     if !(rc > r_max && h0 > 2.0 * r_max) {
         return Err(format!(
@@ -263,7 +308,11 @@ pub fn insert_poly_grains(spec: &PolyPackingSpec) -> Result<Packing, String> {
         ));
     }
     // Uniform grid of cells of edge h; each grain is listed in every cell its bounding box touches.
-    let r_min = radii.iter().copied().fold(f64::INFINITY, f64::min);
+    let r_min = radii
+        .iter()
+        .copied()
+        .chain(existing.iter().map(|s| s[3]))
+        .fold(f64::INFINITY, f64::min);
     let h = 4.0 * r_min;
     let lo = [-rc, -rc, 0.0];
     let dims = [
@@ -273,10 +322,28 @@ pub fn insert_poly_grains(spec: &PolyPackingSpec) -> Result<Packing, String> {
     ];
     let cell_of = |x: f64, a: usize| (((x - lo[a]) / h).floor().max(0.0) as usize).min(dims[a] - 1);
     let mut cells: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
-    let mut spheres: Vec<[f64; 4]> = Vec::with_capacity(radii.len());
+    let mut spheres = existing;
+    spheres.reserve(radii.len());
+    let register = |cells: &mut Vec<Vec<u32>>, n: usize, p: [f64; 3], r: f64| {
+        let (a, b) = (
+            [0, 1, 2].map(|k| cell_of(p[k] - r, k)),
+            [0, 1, 2].map(|k| cell_of(p[k] + r, k)),
+        );
+        for cz in a[2]..=b[2] {
+            for cy in a[1]..=b[1] {
+                for cx in a[0]..=b[0] {
+                    cells[(cz * dims[1] + cy) * dims[0] + cx].push(n as u32);
+                }
+            }
+        }
+    };
+    for (n, s) in spheres.iter().enumerate() {
+        register(&mut cells, n, [s[0], s[1], s[2]], s[3]);
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     const MAX_TRIES: usize = 1_000_000;
-    for (n, &r) in radii.iter().enumerate() {
+    for (m, &r) in radii.iter().enumerate() {
+        let n = spheres.len();
         let mut placed = false;
         for _ in 0..MAX_TRIES {
             let lim = rc - r;
@@ -309,25 +376,18 @@ pub fn insert_poly_grains(spec: &PolyPackingSpec) -> Result<Packing, String> {
             if !free {
                 continue;
             }
-            for cz in a[2]..=b[2] {
-                for cy in a[1]..=b[1] {
-                    for cx in a[0]..=b[0] {
-                        cells[(cz * dims[1] + cy) * dims[0] + cx].push(n as u32);
-                    }
-                }
-            }
+            register(&mut cells, n, p, r);
             spheres.push([x, y, z, r]);
             placed = true;
             break;
         }
         if !placed {
             return Err(format!(
-                "insertion: no room for grain {n} (radius {r} m) after {MAX_TRIES} tries at solid fraction {}",
-                spec.insertion_fraction
+                "insertion: no room for grain {m} (radius {r} m) after {MAX_TRIES} tries"
             ));
         }
     }
-    Ok(Packing { spheres, z_top: h0 })
+    Ok(spheres)
 }
 
 /// An oedometer of `pk` in a cylinder of radius `rc`: bottom plane z = 0 (wall 0), top platen
@@ -508,6 +568,193 @@ pub fn benchmark_params() -> IntegrationParameters {
 /// smallest grain (0.125 mm).
 pub fn poly_oedometer() -> Result<World, String> {
     let pk = read_packing(&packing_dir(), "poly16")?;
+    let mut w = oedometer_world(
+        &pk,
+        POLY16_CYLINDER_RADIUS,
+        benchmark_material(),
+        benchmark_params(),
+    )?;
+    w.walls[1].velocity = [0.0, 0.0, -pk.z_top];
+    Ok(w)
+}
+
+/// Recipe of a jittered simple-cubic packing of equal spheres in a box of six frictionless
+/// planes (the generated monodisperse scenes of the scaling benchmark, see
+/// [`lattice_packing`]). Lengths relative to the diameter d are dimensionless.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LatticeSpec {
+    /// Sites along x, y, z (N = product).
+    pub dims: [usize; 3],
+    /// Sphere diameter d, m.
+    pub diameter: f64,
+    /// Lattice spacing s = d (1 - `squeeze`): the nominal overlap of neighbours, relative to d.
+    pub squeeze: f64,
+    /// Each coordinate of each centre is shifted by a uniform draw in [-a, a], a = `jitter` d.
+    pub jitter: f64,
+    /// Nominal overlap of a boundary sphere with its wall, relative to d.
+    pub wall_squeeze: f64,
+    /// Seed of the jitter (ChaCha8 stream), so the packing is reproducible.
+    pub seed: u64,
+}
+
+impl LatticeSpec {
+    /// The benchmark recipe for `n` spheres of 2 mm: sites [`lattice_dims`]`(n)`, jitter
+    /// a = 2e-3 d (4 um), squeeze 1.106 a / d and wall squeeze 0.8 a / d, so that before any
+    /// motion a neighbour pair (centre offset along the bond: triangular on [-2a, 2a]) and a
+    /// wall contact (uniform on [-a, a]) each touch with probability 0.9, i.e. about
+    /// 6 × 0.9 = 5.4 contacts per sphere (walls included) at overlaps of a few um (MPa
+    /// stresses with the benchmark material). Seed 1.
+    pub fn benchmark(n: usize) -> Result<Self, String> {
+        let dims = lattice_dims(n)
+            .ok_or_else(|| format!("lattice: {n} spheres do not make a box of aspect <= 2"))?;
+        let jitter = 2.0e-3;
+        Ok(Self {
+            dims,
+            diameter: 2.0e-3,
+            squeeze: 1.106 * jitter,
+            jitter,
+            wall_squeeze: 0.8 * jitter,
+            seed: 1,
+        })
+    }
+
+    /// Number of spheres.
+    pub fn len(&self) -> usize {
+        self.dims.iter().product()
+    }
+
+    /// True when the lattice has no site.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Inner size of the box, m: L_a = 2 (r - e_w d) + (n_a - 1) s along each axis a.
+    pub fn box_size(&self) -> [f64; 3] {
+        let d = self.diameter;
+        let s = d * (1.0 - self.squeeze);
+        let r = 0.5 * d;
+        self.dims
+            .map(|n| 2.0 * (r - self.wall_squeeze * d) + (n.max(1) - 1) as f64 * s)
+    }
+}
+
+/// The most cube-like box n_x × n_y × n_z = `n` with n_x <= n_y <= n_z and n_z <= 2 n_x
+/// (e.g. 1000 = 10 × 10 × 10, 10 000 = 20 × 20 × 25, 100 000 = 40 × 50 × 50); `None` if
+/// there is none.
+pub fn lattice_dims(n: usize) -> Option<[usize; 3]> {
+    let mut best: Option<[usize; 3]> = None;
+    let mut a = 1;
+    while a * a * a <= n {
+        if n.is_multiple_of(a) {
+            let m = n / a;
+            let mut b = a;
+            while b * b <= m {
+                if m.is_multiple_of(b) {
+                    let c = m / b;
+                    if c <= 2 * a && best.is_none_or(|o| c - a < o[2] - o[0]) {
+                        best = Some([a, b, c]);
+                    }
+                }
+                b += 1;
+            }
+        }
+        a += 1;
+    }
+    best
+}
+
+/// The spheres of `spec`: site (i, j, k) at x_a = r - e_w d + i_a s + u_a, u_a uniform in
+/// [-a, a] (ChaCha8 seeded by `spec.seed`, drawn x, y, z per site, x fastest), in the box
+/// [0, L_x] × [0, L_y] × [0, L_z] of [`LatticeSpec::box_size`]. z_top = L_z.
+pub fn lattice_packing(spec: &LatticeSpec) -> Packing {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
+    let d = spec.diameter;
+    let (r, s, a) = (0.5 * d, d * (1.0 - spec.squeeze), spec.jitter * d);
+    let x0 = r - spec.wall_squeeze * d;
+    let [nx, ny, nz] = spec.dims;
+    let mut spheres = Vec::with_capacity(spec.len());
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let mut c = [0.0; 3];
+                for (ax, idx) in [i, j, k].into_iter().enumerate() {
+                    c[ax] = x0 + idx as f64 * s + a * (2.0 * rng.gen::<f64>() - 1.0);
+                }
+                spheres.push([c[0], c[1], c[2], r]);
+            }
+        }
+    }
+    Packing {
+        spheres,
+        z_top: spec.box_size()[2],
+    }
+}
+
+/// A scene of [`lattice_packing`]: the box of six frictionless planes, in the order bottom
+/// z = 0 (wall 0), top platen z = L_z (wall 1, fixed), x = 0, x = L_x, y = 0, y = L_y; the
+/// benchmark material and integration ([`benchmark_material`], [`benchmark_params`]: gravity
+/// on, dt = 0.2 × Rayleigh step = 2.107e-7 s for 2 mm). Forces are evaluated once.
+pub fn lattice_box(spec: &LatticeSpec) -> Result<World, String> {
+    let pk = lattice_packing(spec);
+    let [lx, ly, lz] = spec.box_size();
+    let walls = vec![
+        Wall::plane([0.0; 3], [0.0, 0.0, 1.0]),
+        Wall::plane([0.0, 0.0, lz], [0.0, 0.0, -1.0]),
+        Wall::plane([0.0; 3], [1.0, 0.0, 0.0]),
+        Wall::plane([lx, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        Wall::plane([0.0; 3], [0.0, 1.0, 0.0]),
+        Wall::plane([0.0, ly, 0.0], [0.0, -1.0, 0.0]),
+    ];
+    let mut w = World::new(benchmark_material(), benchmark_params(), walls)?;
+    let ps: Vec<NewParticle> = pk
+        .spheres
+        .iter()
+        .map(|s| NewParticle::at_rest([s[0], s[1], s[2]], s[3]))
+        .collect();
+    w.add_particles(&ps);
+    w.sort_spatially();
+    w.compute_forces().map_err(|e| e.to_string())?;
+    Ok(w)
+}
+
+/// Extra grains of the 32:1 packing (see [`poly32_packing`]).
+pub const POLY32_EXTRA_GRAINS: usize = 10_000;
+
+/// The 32:1 polydisperse packing: `poly16` (classes k = 0..12, 2 to 0.125 mm) plus
+/// [`POLY32_EXTRA_GRAINS`] grains of the next three classes k = 13, 14, 15 (d = 2 mm ×
+/// 2^(-k/3): 0.099, 0.079, 0.0625 mm; 2 mm / 0.0625 mm = 32), split in the fractal ratio
+/// 2^(2.5 k/3) of poly16 (1683, 2997, 5320 grains), inserted largest first by
+/// [`insert_into_cylinder`] (seed 32) into the pores of the pressed poly16 packing, inside
+/// its cylinder and below its platen. The new fines touch nothing: like the 45 % of poly16's
+/// grains that carry no load, they are rattlers.
+pub fn poly32_packing() -> Result<Packing, String> {
+    let pk = read_packing(&packing_dir(), "poly16")?;
+    let w: Vec<f64> = (13..16).map(|k| (2.5 * k as f64 / 3.0).exp2()).collect();
+    let total: f64 = w.iter().sum();
+    let mut counts: Vec<usize> = w
+        .iter()
+        .map(|wk| (POLY32_EXTRA_GRAINS as f64 * wk / total).round() as usize)
+        .collect();
+    // Rounding may miss the total by one: the finest class takes the difference.
+    let sum: usize = counts.iter().sum();
+    counts[2] = counts[2] + POLY32_EXTRA_GRAINS - sum;
+    let mut radii = Vec::with_capacity(POLY32_EXTRA_GRAINS);
+    for (k, &n) in (13..16).zip(&counts) {
+        radii.extend(std::iter::repeat_n(1.0e-3 * (-(k as f64) / 3.0).exp2(), n));
+    }
+    let spheres = insert_into_cylinder(pk.spheres, &radii, POLY16_CYLINDER_RADIUS, pk.z_top, 32)?;
+    Ok(Packing {
+        spheres,
+        z_top: pk.z_top,
+    })
+}
+
+/// The 32:1 polydisperse oedometer (scene d of `docs/benchmark.md`): [`poly32_packing`] with
+/// the walls, material, integration and platen motion of [`poly_oedometer`]; dt = 0.2 ×
+/// Rayleigh step of the 0.0625 mm grains (6.6e-9 s).
+pub fn poly32_oedometer() -> Result<World, String> {
+    let pk = poly32_packing()?;
     let mut w = oedometer_world(
         &pk,
         POLY16_CYLINDER_RADIUS,

@@ -3,7 +3,7 @@
 //! harness reports consistent figures. Nothing here asserts a timing.
 
 use dembreak::bench::{self, Scene};
-use dembreak::scenes::{self, PolyPackingSpec};
+use dembreak::scenes::{self, LatticeSpec, PolyPackingSpec};
 
 fn finite_state(w: &dembreak::World) -> bool {
     let p = &w.particles;
@@ -159,5 +159,191 @@ fn poly_scene_lists_every_pair_within_the_skin() {
         "{} listed vs {}",
         w.pairs.len(),
         brute.len()
+    );
+}
+
+#[test]
+fn lattice_dims_are_exact_and_cube_like() {
+    assert_eq!(scenes::lattice_dims(1_000), Some([10, 10, 10]));
+    assert_eq!(scenes::lattice_dims(10_000), Some([20, 20, 25]));
+    assert_eq!(scenes::lattice_dims(100_000), Some([40, 50, 50]));
+    // A prime cannot make a box of aspect <= 2.
+    assert_eq!(scenes::lattice_dims(7), None);
+    for n in [216, 1_000, 10_000, 100_000, 300_000] {
+        let d = scenes::lattice_dims(n).unwrap();
+        assert_eq!(d.iter().product::<usize>(), n);
+        assert!(d[0] <= d[1] && d[1] <= d[2] && d[2] <= 2 * d[0], "{d:?}");
+    }
+}
+
+#[test]
+fn lattice_packing_is_deterministic_inside_its_walls_and_loaded() {
+    let spec = LatticeSpec::benchmark(216).unwrap();
+    let d = spec.diameter;
+    let pk = scenes::lattice_packing(&spec);
+    assert_eq!(pk.spheres.len(), 216);
+    // Deterministic from the seed; another seed moves every sphere.
+    assert_eq!(scenes::lattice_packing(&spec).spheres, pk.spheres);
+    let other = scenes::lattice_packing(&LatticeSpec {
+        seed: 2,
+        ..spec.clone()
+    });
+    assert!(pk
+        .spheres
+        .iter()
+        .zip(&other.spheres)
+        .all(|(a, b)| a[..3] != b[..3]));
+    // Every sphere inside the box, overlapping a wall by at most e_w d + a (the jitter).
+    let l = spec.box_size();
+    let wall_max = (spec.wall_squeeze + spec.jitter) * d;
+    for s in &pk.spheres {
+        for a in 0..3 {
+            assert!(s[a] - s[3] >= -wall_max - 1e-15, "{s:?}");
+            assert!(s[a] + s[3] <= l[a] + wall_max + 1e-15, "{s:?}");
+        }
+    }
+    assert_eq!(pk.z_top, l[2]);
+    // No pair overlaps by more than the squeeze plus two jitters along each axis.
+    let pair_max = (spec.squeeze + 2.0 * spec.jitter) * d * 3f64.sqrt();
+    for (i, a) in pk.spheres.iter().enumerate() {
+        for b in &pk.spheres[i + 1..] {
+            let dist =
+                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            assert!(d - dist < pair_max, "overlap {}", d - dist);
+        }
+    }
+
+    let mut w = scenes::lattice_box(&spec).unwrap();
+    assert_eq!(w.walls.len(), 6);
+    assert!((scenes::platen_area(&w) - l[0] * l[1]).abs() < 1e-15);
+    // Before any motion each of the 6 bonds (pair or wall) of a site closes with
+    // probability 0.9: 5.4 per sphere, +-0.3 for 216 spheres (about 4 standard deviations).
+    let c0 = w.mean_contacts();
+    assert!(
+        (c0 - 5.4).abs() < 0.3,
+        "{c0} contacts per sphere at the start"
+    );
+    let s0 = scenes::platen_stress(&w);
+    assert!(s0 > 0.2e6 && s0 < 20e6, "start stress {s0} Pa");
+    bench::warm_up(&mut w, 1, 300).unwrap();
+    assert!(finite_state(&w));
+    // It stays a loaded packing of 5 to 6 contacts per sphere, inside its walls.
+    let c1 = w.mean_contacts();
+    assert!((5.0..=6.0).contains(&c1), "{c1} contacts per sphere");
+    let s1 = scenes::platen_stress(&w);
+    assert!(s1 > 0.2e6 && s1 < 20e6, "stress {s1} Pa after 300 steps");
+    let p = &w.particles;
+    for k in 0..p.len() {
+        for a in 0..3 {
+            assert!(p.position[k][a] > 0.0 && p.position[k][a] < l[a]);
+        }
+    }
+}
+
+#[test]
+fn poly32_adds_fines_into_the_pores_without_overlaps() {
+    let p16 = scenes::read_packing(&scenes::packing_dir(), "poly16").unwrap();
+    let pk = scenes::poly32_packing().unwrap();
+    let n16 = p16.spheres.len();
+    assert_eq!(pk.spheres.len(), n16 + scenes::POLY32_EXTRA_GRAINS);
+    assert_eq!(pk.spheres[..n16], p16.spheres[..]);
+    let (rmin, rmax) = pk
+        .spheres
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), s| {
+            (a.min(s[3]), b.max(s[3]))
+        });
+    assert!((rmax / rmin - 32.0).abs() < 1e-9, "{}", rmax / rmin);
+    let rc = scenes::POLY16_CYLINDER_RADIUS;
+    for (k, s) in pk.spheres[n16..].iter().enumerate() {
+        assert!((s[0] * s[0] + s[1] * s[1]).sqrt() <= rc - s[3] + 1e-15);
+        assert!(s[2] >= s[3] && s[2] <= pk.z_top - s[3]);
+        // Brute-force overlap check of every 5th fine against every sphere placed before it.
+        if k % 5 != 0 {
+            continue;
+        }
+        for t in &pk.spheres[..n16 + k] {
+            let d2 = (s[0] - t[0]).powi(2) + (s[1] - t[1]).powi(2) + (s[2] - t[2]).powi(2);
+            assert!(d2 >= (s[3] + t[3]).powi(2), "fine {k} overlaps");
+        }
+    }
+    // Fractal split of the three new classes: 2^(2.5/3) = 1.78 more grains per class.
+    let n_fine = pk.spheres.iter().filter(|s| s[3] < 1.001 * rmin).count();
+    assert!((n_fine as f64 / 5320.0 - 1.0).abs() < 0.01, "{n_fine}");
+}
+
+#[test]
+fn features_numerically_zero_follow_the_off_trajectory() {
+    use bench::FeatureVariant as V;
+    let mut base = Scene::Peer857.build().unwrap();
+    bench::warm_up(&mut base, 1, 20).unwrap();
+    let d = 2e-3;
+    for (_, off, on) in V::PAIRS {
+        let (mut a, mut b) = (base.clone(), base.clone());
+        off.apply(&mut a).unwrap();
+        on.apply(&mut b).unwrap();
+        off.run(&mut a, 50).unwrap();
+        on.run(&mut b, 50).unwrap();
+        let dx = (0..a.particles.len())
+            .flat_map(|k| (0..3).map(move |c| (k, c)))
+            .map(|(k, c)| (a.particles.position[k][c] - b.particles.position[k][c]).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            dx < 1e-12 * d,
+            "{off:?} vs {on:?}: positions differ by {dx} m"
+        );
+    }
+    // The variants do switch what they name.
+    let mut w = base.clone();
+    V::AllOff.apply(&mut w).unwrap();
+    assert!(w.params.gravity.is_none() && w.law.damping_c == 0.0 && !w.has_friction());
+    let mut w = base.clone();
+    V::AllZero.apply(&mut w).unwrap();
+    assert!(w.params.gravity == Some([0.0; 3]) && w.law.damping_c > 0.0 && w.has_friction());
+    assert!(w.params.local_damping > 0.0);
+    let runs = bench::run_features(Scene::Peer857, 1, 5, 0, 1, |_| {}).unwrap();
+    assert_eq!(runs.len(), V::ALL.len());
+    assert!(bench::features_table(&runs).contains("all four physics"));
+}
+
+#[test]
+fn rounds_spreads_fits_and_memory_probe() {
+    let s = bench::Spread::of(&[3.0, 1.0, 2.0, 10.0]);
+    assert_eq!((s.rounds, s.median, s.min, s.max), (4, 2.5, 1.0, 10.0));
+    let f = bench::LinearFit::of(&[1.0, 2.0, 4.0], &[5.0, 7.0, 11.0]);
+    assert!((f.slope - 2.0).abs() < 1e-12 && (f.intercept - 3.0).abs() < 1e-12);
+    assert!((f.r2 - 1.0).abs() < 1e-12);
+    let hwm = bench::proc_status_kib("VmHWM").unwrap();
+    let rss = bench::proc_status_kib("VmRSS").unwrap();
+    assert!(hwm >= rss && rss > 0);
+
+    let opts = bench::BenchOptions {
+        scenes: Scene::parse_list("n216,n1e3").unwrap(),
+        threads: vec![1],
+        steps: Some(20),
+        warmup: Some(10),
+        profile: false,
+    };
+    assert_eq!(opts.scenes, vec![Scene::Lattice(216), Scene::Lattice(1000)]);
+    let mut seen = 0;
+    let series = bench::run_rounds(&opts, 2, |_, _| seen += 1).unwrap();
+    assert_eq!((series.len(), seen), (2, 4));
+    for s in &series {
+        assert_eq!(s.runs.len(), 2);
+        let p = &s.ns_per_particle_step;
+        assert!(p.min <= p.median && p.median <= p.max && p.min > 0.0);
+        // ns per contact-step = ns per particle-step / contacts per particle (each once).
+        let r = s.ns_per_particle_step.median / s.contacts_per_particle_once;
+        assert!((s.ns_per_contact_step.median / r - 1.0).abs() < 0.5);
+        assert!(
+            (5.0..=6.0).contains(&s.mean_contacts),
+            "{}",
+            s.mean_contacts
+        );
+    }
+    let t = bench::scaling_table(&series, 1);
+    assert!(
+        t.contains("scaling with N") && t.lines().count() == 4,
+        "{t}"
     );
 }
