@@ -197,9 +197,9 @@ fn lattice_packing_is_deterministic_inside_its_walls_and_loaded() {
     let l = spec.box_size();
     let wall_max = (spec.wall_squeeze + spec.jitter) * d;
     for s in &pk.spheres {
-        for a in 0..3 {
-            assert!(s[a] - s[3] >= -wall_max - 1e-15, "{s:?}");
-            assert!(s[a] + s[3] <= l[a] + wall_max + 1e-15, "{s:?}");
+        for (x, la) in s[..3].iter().zip(l) {
+            assert!(x - s[3] >= -wall_max - 1e-15, "{s:?}");
+            assert!(x + s[3] <= la + wall_max + 1e-15, "{s:?}");
         }
     }
     assert_eq!(pk.z_top, l[2]);
@@ -232,11 +232,11 @@ fn lattice_packing_is_deterministic_inside_its_walls_and_loaded() {
     assert!((5.0..=6.0).contains(&c1), "{c1} contacts per sphere");
     let s1 = scenes::platen_stress(&w);
     assert!(s1 > 0.2e6 && s1 < 20e6, "stress {s1} Pa after 300 steps");
-    let p = &w.particles;
-    for k in 0..p.len() {
-        for a in 0..3 {
-            assert!(p.position[k][a] > 0.0 && p.position[k][a] < l[a]);
-        }
+    for x in &w.particles.position {
+        assert!(
+            x.iter().zip(l).all(|(&xa, la)| xa > 0.0 && xa < la),
+            "{x:?}"
+        );
     }
 }
 
