@@ -10,6 +10,7 @@ fn main() {
     let secs: f64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(60.0);
     let mut sim = Simulation::load_checkpoint(path).unwrap();
     sim.config.stop.wall_clock_s = Some(sim.wall_s + secs);
+    sim.world.counters.enabled = true;
     let report = |sim: &Simulation, tag: &str| {
         let w = &sim.world;
         let p = &w.particles;
@@ -43,4 +44,13 @@ fn main() {
         );
     }
     println!("stop {:?}", sim.stop);
+    let c = &sim.world.counters;
+    for (name, t) in [
+        ("integrate", &c.integrate),
+        ("neighbour_rebuild", &c.neighbour_rebuild),
+        ("pair_forces", &c.pair_forces),
+        ("gather", &c.gather),
+    ] {
+        println!("{name}: {:.2} s over {} calls", t.total.as_secs_f64(), t.calls);
+    }
 }
