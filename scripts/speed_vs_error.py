@@ -26,6 +26,14 @@ Definitions (each variant against the reference of the SAME seed):
   N error          |N_var - N_ref| / N_ref (final particle count).
 The reference's own seed-to-seed spread (max |x_seed - mean| / mean over seeds, D absolute)
 is the noise floor: a variant's error well below it is not a real difference.
+
+Because a changed setting decorrelates the trajectory, a paired error also contains the
+seed-to-seed scatter. The systematic part is measured on the means over the seeds:
+  e bias           max over the stress grid of |mean_e_var(s) - mean_e_ref(s)| / mean_e_ref(s)
+                   (grid: the stage targets both cover);
+  delta of a scalar  (mean_var - mean_ref) / mean_ref (D: mean_var - mean_ref), marked `!`
+                   when it exceeds twice its standard error
+                   sqrt(sd_var^2 / n_var + sd_ref^2 / n_ref), i.e. a real difference.
 """
 import argparse
 import json
@@ -93,6 +101,41 @@ def spread(xs, absolute=False):
     m = sum(xs) / len(xs)
     d = max(abs(x - m) for x in xs)
     return d if absolute else (d / abs(m) if m != 0 else float("nan"))
+
+
+def e_on_grid(ser, grid):
+    """e interpolated in log(stress) on `grid`; NaN outside the run's stress range."""
+    sv, ev = ser["sigma_v"], ser["void_ratio"]
+    ok = (sv > 0) & np.isfinite(sv)
+    sv, ev = sv[ok], ev[ok]
+    order = np.argsort(sv)
+    sv, ev = sv[order], ev[order]
+    out = np.full(len(grid), np.nan)
+    if len(sv) >= 2:
+        inside = (grid >= sv[0]) & (grid <= sv[-1])
+        out[inside] = np.interp(np.log(grid[inside]), np.log(sv), ev)
+    return out
+
+
+def mean_sd(xs):
+    xs = [x for x in xs if x is not None and math.isfinite(x)]
+    if not xs:
+        return float("nan"), float("nan"), 0
+    m = sum(xs) / len(xs)
+    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1)) if len(xs) > 1 else float("nan")
+    return m, sd, len(xs)
+
+
+def delta(var, ref, absolute=False):
+    """(signed difference of the means, relative unless absolute; significant?)."""
+    mv, sv, nv = mean_sd(var)
+    mr, sr, nr = mean_sd(ref)
+    if not (math.isfinite(mv) and math.isfinite(mr)) or (not absolute and mr == 0):
+        return float("nan"), False
+    d = mv - mr
+    se = math.sqrt((sv ** 2 / nv if nv > 1 else 0) + (sr ** 2 / nr if nr > 1 else 0))
+    sig = nv > 1 and nr > 1 and abs(d) > 2 * se
+    return (d if absolute else d / abs(mr)), sig
 
 
 def fmt(x, kind="pct"):
@@ -195,6 +238,8 @@ def main():
                 m[0] for m in METRICS]:
             row[k] = fmean([p[k] for p in per_seed])
         row["e_error_max"] = max([p["e_error"] for p in per_seed], default=float("nan"))
+        row["done_runs"] = [runs[(v, sd)] for sd in seeds
+                            if runs.get((v, sd), {}).get("status") == "done"]
         rows.append(row)
     refs = list(ref_done.values())
     noise = {
@@ -205,6 +250,31 @@ def main():
         "d_error": spread([r["D"] for r in refs], absolute=True),
         "n_error": spread([r["N"] for r in refs]),
     }
+    # Systematic differences: means over the seeds.
+    ref_runs = list(ref_done.values())
+    targets = [r["series"]["sigma_v"] for r in ref_runs]
+    grid = np.unique(np.round(np.concatenate(targets) / 5e5) * 5e5) if targets else np.array([])
+    grid = grid[grid > 0]
+    def mean_curve(rs):
+        if not rs:
+            return np.full(len(grid), np.nan)
+        c = np.array([e_on_grid(r["series"], grid) for r in rs])
+        ok = np.all(np.isfinite(c), axis=0)
+        m = np.full(len(grid), np.nan)
+        m[ok] = c[:, ok].mean(axis=0)
+        return m
+    ref_curve = mean_curve(ref_runs)
+    for r in rows:
+        dr = r.pop("done_runs")
+        c = mean_curve(dr)
+        ok = np.isfinite(c) & np.isfinite(ref_curve)
+        r["e_bias"] = float(np.max(np.abs(c[ok] - ref_curve[ok]) / ref_curve[ok])) if ok.any() else float("nan")
+        for key, field, absolute in [("yield", "yield", False), ("ncl", "ncl", False),
+                                     ("D", "D", True), ("N", "N", False)]:
+            dv, sig = delta([x[field] for x in dr], [x[field] for x in ref_runs], absolute)
+            r["delta_" + key] = dv
+            r["sig_" + key] = sig
+        r["n_yield"] = sum(1 for x in dr if x["yield"] is not None)
     # Pareto front on (speed-up by cost, max e error over seeds): not dominated by another.
     pts = [(r["variant"], r["speedup_cost"], r["e_error_max"]) for r in rows
            if math.isfinite(r["speedup_cost"]) and math.isfinite(r["e_error_max"])]
@@ -224,6 +294,8 @@ def main():
         "scripts/speed_vs_error.py). `*` marks the Pareto front (speed-up by cost against "
         "the worst seed's e error).",
         "",
+        "### Paired errors (variant against the reference of the same seed, mean over seeds)",
+        "",
         "| variant | seeds | speed-up (cost) | speed-up (wall) | max e error (worst seed) | "
         + " | ".join(m[1] for m in METRICS[1:]) + " | yield (MPa) | final N | failed |",
         "|---|---|---|---|---|" + "---|" * (len(METRICS) - 1) + "---|---|---|",
@@ -236,6 +308,22 @@ def main():
             + " | ".join(fmt(r[m[0]], m[2]) for m in METRICS[1:])
             + f" | {fmt(r['yield_mpa'], 'num')} | {fmt(r['final_n'], 'num')} | "
             f"{'; '.join(r['failed']) or ''} |")
+
+    def sd_cell(r, key, kind):
+        return fmt(r["delta_" + key], kind) + (" !" if r["sig_" + key] else "")
+    lines += [
+        "",
+        "### Systematic differences (means over the seeds; `!` = beyond twice its standard error)",
+        "",
+        "| variant | e bias (mean curves) | yield delta (runs with a yield) | NCL slope delta | "
+        "D delta (abs) | final N delta |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['variant']} | {fmt(r['e_bias'])} | {sd_cell(r, 'yield', 'pct')} "
+            f"({r['n_yield']}) | {sd_cell(r, 'ncl', 'pct')} | {sd_cell(r, 'D', 'num')} | "
+            f"{sd_cell(r, 'N', 'pct')} |")
     lines += [
         "",
         "Seed-to-seed spread of the reference (the noise floor): "
