@@ -341,6 +341,7 @@ def main():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     for r in rows:
         es = [p["e_error"] for p in r["per_seed"] if math.isfinite(p["e_error"])]
@@ -360,6 +361,8 @@ def main():
         ax.axhline(noise["e_error"] * 100, color="grey", lw=0.8, ls=":",
                    label="seed-to-seed e difference")
     ax.set_xscale("log")
+    ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("speed-up against the reference (particle-steps ratio)")
     ax.set_ylabel("max relative error in e(sigma_v), worst seed (%)")
     ax.set_title("Speed against error (bars: range over seeds)")
