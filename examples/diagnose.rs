@@ -51,6 +51,10 @@ fn main() {
         ("pair_forces", &c.pair_forces),
         ("gather", &c.gather),
     ] {
-        println!("{name}: {:.2} s over {} calls", t.total.as_secs_f64(), t.calls);
+        println!(
+            "{name}: {:.2} s over {} calls",
+            t.total.as_secs_f64(),
+            t.calls
+        );
     }
 }
