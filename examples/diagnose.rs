@@ -11,6 +11,27 @@ fn main() {
     let mut sim = Simulation::load_checkpoint(path).unwrap();
     sim.config.stop.wall_clock_s = Some(sim.wall_s + secs);
     sim.world.counters.enabled = true;
+    if let Ok(f) = std::env::var("SKIN") {
+        let mut params = sim.world.params.clone();
+        params.skin_factor = f.parse().unwrap();
+        sim.world.set_params(params).unwrap();
+    }
+    if let Ok(n) = std::env::var("STEPS") {
+        // Fixed steps of the world alone (no servo, no breakage): a fingerprint of the state.
+        let t0 = std::time::Instant::now();
+        sim.world.run(n.parse().unwrap()).unwrap();
+        let p = &sim.world.particles;
+        let mut h: u64 = 0xcbf29ce484222325;
+        for x in p.position.iter().chain(p.velocity.iter()).flatten() {
+            h = (h ^ x.to_bits()).wrapping_mul(0x100000001b3);
+        }
+        println!(
+            "{n} steps in {:.2} s, rebuilds {}, fingerprint {h:016x}",
+            t0.elapsed().as_secs_f64(),
+            sim.world.counters.rebuilds
+        );
+        return;
+    }
     let report = |sim: &Simulation, tag: &str| {
         let w = &sim.world;
         let p = &w.particles;
