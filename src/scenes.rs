@@ -89,16 +89,7 @@ pub fn peer_oedometer(n: usize) -> Result<World, String> {
         top,
         Wall::cylinder(0.0, 0.0, rc),
     ];
-    let mut w = World::new(material, params, walls)?;
-    let ps: Vec<NewParticle> = pk
-        .spheres
-        .iter()
-        .map(|s| NewParticle::at_rest([s[0], s[1], s[2]], s[3]))
-        .collect();
-    w.add_particles(&ps);
-    w.sort_spatially();
-    w.compute_forces().map_err(|e| e.to_string())?;
-    Ok(w)
+    world_from_packing(&pk, material, params, walls)
 }
 
 /// Writes `<name>.xyzr.gz` (one sphere per line: x y z r, m) and `<name>.ztop` (platen
@@ -403,6 +394,17 @@ fn oedometer_world(
         Wall::plane([0.0, 0.0, pk.z_top], [0.0, 0.0, -1.0]),
         Wall::cylinder(0.0, 0.0, rc),
     ];
+    world_from_packing(pk, material, params, walls)
+}
+
+/// A world of `walls` holding the packing's spheres at rest, spatially sorted, with its
+/// forces computed (ready to step).
+fn world_from_packing(
+    pk: &Packing,
+    material: Material,
+    params: IntegrationParameters,
+    walls: Vec<Wall>,
+) -> Result<World, String> {
     let mut w = World::new(material, params, walls)?;
     let ps: Vec<NewParticle> = pk
         .spheres
@@ -706,16 +708,7 @@ pub fn lattice_box(spec: &LatticeSpec) -> Result<World, String> {
         Wall::plane([0.0; 3], [0.0, 1.0, 0.0]),
         Wall::plane([0.0, ly, 0.0], [0.0, -1.0, 0.0]),
     ];
-    let mut w = World::new(benchmark_material(), benchmark_params(), walls)?;
-    let ps: Vec<NewParticle> = pk
-        .spheres
-        .iter()
-        .map(|s| NewParticle::at_rest([s[0], s[1], s[2]], s[3]))
-        .collect();
-    w.add_particles(&ps);
-    w.sort_spatially();
-    w.compute_forces().map_err(|e| e.to_string())?;
-    Ok(w)
+    world_from_packing(&pk, benchmark_material(), benchmark_params(), walls)
 }
 
 /// Extra grains of the 32:1 packing (see [`poly32_packing`]).
