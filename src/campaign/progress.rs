@@ -31,6 +31,9 @@ pub trait Progress: Send + Sync {
     fn prepared(&self, _name: &str, _sim: &Simulation) {}
     /// A stage was recorded.
     fn stage(&self, _name: &str, _record: &StageRecord, _sim: &Simulation) {}
+    /// A checkpoint was saved inside a stage (between two breakage rounds); `sim.stage`
+    /// holds the stage's progress.
+    fn checkpoint(&self, _name: &str, _sim: &Simulation) {}
     /// A simulation ended (or was skipped).
     fn finish(&self, _name: &str, _outcome: &Outcome, _last: Option<&StageRecord>) {}
     /// The campaign ended.
@@ -70,6 +73,24 @@ pub fn stage_line(r: &StageRecord, stage: usize) -> String {
         r.n_broken,
         r.stage_broken,
         r.dt
+    )
+}
+
+/// The state of a stage in progress at a mid-stage checkpoint: target, rounds and breakages
+/// so far, particles and time step.
+pub fn mid_stage_line(sim: &Simulation) -> String {
+    let (rounds, broken) = sim
+        .stage
+        .as_ref()
+        .map(|p| (p.rounds, sim.n_broken - p.broken_before))
+        .unwrap_or((0, 0));
+    format!(
+        "stage {:4}  target {:8.3} MPa  in progress: {rounds} breakage rounds, +{broken} broken, N {}, dt {:.3e} s, wall {:.1} s (checkpoint saved)",
+        sim.series.len() + 1,
+        sim.target / 1e6,
+        sim.world.particles.len(),
+        sim.world.dt,
+        sim.wall_s
     )
 }
 
@@ -118,9 +139,13 @@ impl Progress for LogProgress {
             Some(s) => self.line(
                 name,
                 &format!(
-                    "resumed from checkpoint at target {:.3} MPa ({} stages, N {}), up to {:.3} MPa",
+                    "resumed from checkpoint at target {:.3} MPa ({} stages{}, N {}), up to {:.3} MPa",
                     s.target / 1e6,
                     s.series.len(),
+                    s.stage
+                        .as_ref()
+                        .map(|p| format!(", next one in progress after {} breakage rounds", p.rounds))
+                        .unwrap_or_default(),
                     s.world.particles.len(),
                     max_stress / 1e6
                 ),
@@ -149,6 +174,10 @@ impl Progress for LogProgress {
 
     fn stage(&self, name: &str, r: &StageRecord, sim: &Simulation) {
         self.line(name, &stage_line(r, sim.series.len()));
+    }
+
+    fn checkpoint(&self, name: &str, sim: &Simulation) {
+        self.line(name, &mid_stage_line(sim));
     }
 
     fn finish(&self, name: &str, o: &Outcome, last: Option<&StageRecord>) {
@@ -258,6 +287,23 @@ impl Progress for BarProgress {
             bar.set_message(format!(
                 "N {} broken {} dt {:.2e} s",
                 r.n_particles, r.n_broken, r.dt
+            ));
+        }
+    }
+
+    fn checkpoint(&self, name: &str, sim: &Simulation) {
+        if let Some((bar, _)) = self
+            .bars
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .get(name)
+        {
+            let rounds = sim.stage.as_ref().map(|p| p.rounds).unwrap_or(0);
+            bar.set_message(format!(
+                "N {} broken {} dt {:.2e} s, stage in progress ({rounds} rounds)",
+                sim.world.particles.len(),
+                sim.n_broken,
+                sim.world.dt
             ));
         }
     }

@@ -7,14 +7,15 @@
 //! - `<name>.h5` (+ `<name>.h5.d/` while it runs): the HDF5 output of each simulation
 //!   (`docs/hdf5-layout.md`);
 //! - `<name>.ckpt`: the checkpoint of an unfinished simulation, rewritten atomically after
-//!   every stage and removed when it ends;
+//!   every stage, and within a long stage between two of its breakage rounds at most every
+//!   [`MID_STAGE_CHECKPOINT_S`] seconds; removed when the simulation ends;
 //! - `.dembreak.lock`: the process id of the run in progress.
 //!
 //! Order of the writes after each stage: the snapshot (if due), the main HDF5 file with the
 //! whole series, then the checkpoint. A SIGKILL at any moment therefore leaves a checkpoint
 //! that is at most one stage behind the HDF5 file; resuming rewrites the file's series from
-//! the checkpoint and runs the lost stage again, which reproduces it bit for bit (a snapshot
-//! of the same index is replaced by an identical one). The final snapshot is written before
+//! the checkpoint and runs the lost stage (or the lost rounds of a stage) again, which
+//! reproduces them bit for bit (a snapshot of the same index is replaced by an identical one). The final snapshot is written before
 //! the status "done", and the checkpoint is removed only after consolidation, so a finished
 //! simulation is never run again.
 
@@ -28,6 +29,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
+use std::time::Instant;
 
 /// Name of the manifest in a campaign folder.
 pub const MANIFEST: &str = "manifest.json";
@@ -37,6 +39,11 @@ pub const CAMPAIGN_COPY: &str = "campaign.yaml";
 pub const LOCK: &str = ".dembreak.lock";
 /// `format` of the manifest.
 pub const MANIFEST_FORMAT: &str = "dembreak-campaign";
+/// Least wall-clock time between two checkpoints taken inside one stage (between its
+/// breakage rounds), s. Stages without breakage, and short ones, are checkpointed only at
+/// their end; a cascade of breakage rounds that runs for hours loses at most this much
+/// when the process is killed.
+pub const MID_STAGE_CHECKPOINT_S: f64 = 120.0;
 
 /// One simulation in the manifest.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -415,12 +422,33 @@ fn run_inner(
         }
     };
 
+    let mut last_ck = Instant::now();
     while !sim.is_done() {
         // Keep the state before the stage when it has no snapshot yet, so that a failure
         // still leaves a snapshot of the last good stage.
         let before = (file.is_some() && live && sim.series.len() != snap_len).then(|| sim.clone());
-        let prev_level = level(sim.target, interval);
-        let rec = sim.run_stage().cloned();
+        let prev_level = level(sim.recorded_target(), interval);
+        let mut ck_error = None;
+        let rec = {
+            let ck_path = ckpt.as_deref().filter(|_| file.is_some());
+            let mut between_rounds = |s: &Simulation| {
+                let Some(ck) = ck_path else { return };
+                if ck_error.is_some() || last_ck.elapsed().as_secs_f64() < MID_STAGE_CHECKPOINT_S {
+                    return;
+                }
+                match s.save_checkpoint(ck) {
+                    Ok(()) => {
+                        last_ck = Instant::now();
+                        progress.checkpoint(name, s);
+                    }
+                    Err(e) => ck_error = Some(e),
+                }
+            };
+            sim.run_stage_with(&mut between_rounds).cloned()
+        };
+        if let Some(e) = ck_error {
+            return Err(format!("mid-stage checkpoint: {e}"));
+        }
         live = true;
         let Some(r) = rec else {
             let msg = match &sim.stop {
@@ -466,6 +494,7 @@ fn run_inner(
                     .map_err(e2s)?;
                 if let Some(ck) = &ckpt {
                     sim.save_checkpoint(ck)?;
+                    last_ck = Instant::now();
                 }
             }
         }

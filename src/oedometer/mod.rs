@@ -12,4 +12,4 @@ pub mod simulation;
 pub mod snapshot;
 
 pub use config::SceneConfig;
-pub use simulation::{Simulation, StageRecord, StopReason};
+pub use simulation::{Simulation, StageProgress, StageRecord, StopReason};

@@ -5,6 +5,10 @@
 //! (all together); after a breakage, `separation_steps` steps without breakage let the
 //! fragments move apart, the target is re-applied and the check repeated. When a check finds
 //! nothing, the stage is recorded. The run stops at the first stop condition met.
+//!
+//! A stage can be interrupted and resumed between two breakage checks: [`StageProgress`]
+//! holds what the stage has accumulated so far, and a checkpoint taken there (see
+//! [`Simulation::run_stage_with`]) continues the stage bit for bit.
 
 use super::config::{ReleaseMode, SceneConfig};
 use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
@@ -86,6 +90,22 @@ pub struct StageRecord {
     pub equilibrium_timeouts: u64,
 }
 
+/// The state of a loading stage between two of its breakage checks: the target is already
+/// raised, some rounds of breakage and separation are done. Saved in mid-stage checkpoints.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StageProgress {
+    /// Cumulative breakages when the stage began.
+    pub broken_before: u64,
+    /// Largest kinetic energy during the separation phases so far, J.
+    pub ke_peak: f64,
+    /// Largest kinetic energy just before a breakage so far, J.
+    pub ke_before: f64,
+    /// Equilibrium searches so far that hit `loading.max_equilibrium_steps`.
+    pub timeouts: u64,
+    /// Rounds (equilibrium, breakage, separation) done in this stage.
+    pub rounds: u64,
+}
+
 /// A running or finished oedometer simulation.
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -111,6 +131,9 @@ pub struct Simulation {
     pub wall_s: f64,
     /// Preparation report.
     pub prep: PrepReport,
+    /// The stage in progress, when the simulation was saved (or is) between two breakage
+    /// checks of a stage; None between stages.
+    pub stage: Option<StageProgress>,
 }
 
 /// Everything a simulation needs to continue exactly where it stopped.
@@ -136,7 +159,46 @@ pub struct Checkpoint {
     pub wall_s: f64,
     /// Preparation report.
     pub prep: PrepReport,
+    /// The stage in progress (mid-stage checkpoint), None between stages.
+    pub stage: Option<StageProgress>,
 }
+
+/// The checkpoint layout written before mid-stage checkpoints existed (no `stage`, no
+/// header), still read so that older runs resume.
+#[derive(Deserialize)]
+struct CheckpointV1 {
+    config: SceneConfig,
+    world: WorldState,
+    target: f64,
+    n_broken: u64,
+    work: f64,
+    h0: f64,
+    series: Vec<StageRecord>,
+    stop: Option<StopReason>,
+    wall_s: f64,
+    prep: PrepReport,
+}
+
+impl From<CheckpointV1> for Checkpoint {
+    fn from(c: CheckpointV1) -> Self {
+        Checkpoint {
+            config: c.config,
+            world: c.world,
+            target: c.target,
+            n_broken: c.n_broken,
+            work: c.work,
+            h0: c.h0,
+            series: c.series,
+            stop: c.stop,
+            wall_s: c.wall_s,
+            prep: c.prep,
+            stage: None,
+        }
+    }
+}
+
+/// First bytes of a checkpoint file of the current layout (version 2).
+const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT02";
 
 /// The strength distribution of a scene's criterion (None when breakage is off).
 fn strength_distribution(cfg: &SceneConfig) -> Result<Option<WeibullStrength>, String> {
@@ -187,6 +249,7 @@ impl Simulation {
             stop: None,
             wall_s: t0.elapsed().as_secs_f64(),
             prep,
+            stage: None,
         })
     }
 
@@ -203,6 +266,7 @@ impl Simulation {
             stop: self.stop.clone(),
             wall_s: self.wall_s,
             prep: self.prep.clone(),
+            stage: self.stage.clone(),
         }
     }
 
@@ -221,21 +285,36 @@ impl Simulation {
             stop: c.stop,
             wall_s: c.wall_s,
             prep: c.prep,
+            stage: c.stage,
         })
     }
 
-    /// Writes the checkpoint to `path` atomically (temporary file, fsync, rename).
+    /// Writes the checkpoint to `path` atomically (temporary file, fsync, rename): the
+    /// 8-byte header `DBCKPT02`, then the bincode encoding of [`Checkpoint`].
     pub fn save_checkpoint(&self, path: &std::path::Path) -> Result<(), String> {
-        let bytes = bincode::serialize(&self.checkpoint()).map_err(|e| e.to_string())?;
+        let mut bytes = CHECKPOINT_MAGIC.to_vec();
+        bincode::serialize_into(&mut bytes, &self.checkpoint()).map_err(|e| e.to_string())?;
         crate::io_util::write_atomic(path, &bytes)
     }
 
-    /// Reads a checkpoint written by [`Simulation::save_checkpoint`].
+    /// Reads a checkpoint written by [`Simulation::save_checkpoint`] (or by a version
+    /// before mid-stage checkpoints: no header, no stage in progress).
     pub fn load_checkpoint(path: &std::path::Path) -> Result<Self, String> {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let c: Checkpoint =
-            bincode::deserialize(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        let err = |e: bincode::Error| format!("{}: {e}", path.display());
+        let c: Checkpoint = match bytes.strip_prefix(CHECKPOINT_MAGIC.as_slice()) {
+            Some(body) => bincode::deserialize(body).map_err(err)?,
+            None => bincode::deserialize::<CheckpointV1>(&bytes)
+                .map_err(err)?
+                .into(),
+        };
         Self::from_checkpoint(c)
+    }
+
+    /// Target of the last recorded stage, Pa (0 before the first): the target the next
+    /// recorded stage raises, also while a stage is in progress.
+    pub fn recorded_target(&self) -> f64 {
+        self.series.last().map(|r| r.target).unwrap_or(0.0)
     }
 
     /// Vertical stress on the top platen, Pa.
@@ -362,10 +441,21 @@ impl Simulation {
         self.n_broken += broken.len() as u64;
     }
 
-    /// Runs one loading stage and records it; sets [`Simulation::stop`] when a stop condition
-    /// is met. A failure (NaN, escape) ends the run with [`StopReason::Failed`] and records
-    /// nothing (returns `None`).
+    /// Runs one loading stage (or the rest of the stage in progress) and records it; sets
+    /// [`Simulation::stop`] when a stop condition is met. A failure (NaN, escape) ends the
+    /// run with [`StopReason::Failed`] and records nothing (returns `None`).
     pub fn run_stage(&mut self) -> Option<&StageRecord> {
+        self.run_stage_with(&mut |_| {})
+    }
+
+    /// [`Simulation::run_stage`], calling `between_rounds` after each round of breakage and
+    /// separation that does not end the stage. There `self.stage` holds the stage's
+    /// progress and `wall_s` the time spent so far: a checkpoint saved by the callback
+    /// continues the stage exactly as if it had not been interrupted.
+    pub fn run_stage_with(
+        &mut self,
+        between_rounds: &mut dyn FnMut(&Simulation),
+    ) -> Option<&StageRecord> {
         let t0 = Instant::now();
         let start_wall = self.wall_s;
         let deadline = self
@@ -373,8 +463,13 @@ impl Simulation {
             .stop
             .wall_clock_s
             .map(|b| t0 + std::time::Duration::from_secs_f64((b - start_wall).max(0.0)));
-        let r = self.stage_inner(deadline);
+        let mut cb = |s: &mut Simulation| {
+            s.wall_s = start_wall + t0.elapsed().as_secs_f64();
+            between_rounds(s);
+        };
+        let r = self.stage_inner(deadline, &mut cb);
         self.wall_s = start_wall + t0.elapsed().as_secs_f64();
+        self.stage = None;
         match r {
             Ok(mut rec) => {
                 // The record is built before this stage's time is added.
@@ -390,27 +485,36 @@ impl Simulation {
         self.series.last()
     }
 
-    fn stage_inner(&mut self, deadline: Option<Instant>) -> Result<StageRecord, StepError> {
+    fn stage_inner(
+        &mut self,
+        deadline: Option<Instant>,
+        between_rounds: &mut dyn FnMut(&mut Simulation),
+    ) -> Result<StageRecord, StepError> {
         let e_prev = self
             .series
             .last()
             .map(|s| s.void_ratio)
             .unwrap_or_else(|| self.void_ratio());
         let s_prev = self.series.last().map(|s| s.sigma_v).unwrap_or(0.0);
-        self.target += self.config.loading.stress_increment;
-        let broken_before = self.n_broken;
-        let mut ke_peak = 0.0f64;
-        let mut ke_before = 0.0f64;
-        let mut timeouts = 0u64;
+        let mut prog = match self.stage.take() {
+            Some(p) => p,
+            None => {
+                self.target += self.config.loading.stress_increment;
+                StageProgress {
+                    broken_before: self.n_broken,
+                    ..StageProgress::default()
+                }
+            }
+        };
         loop {
             if self.equilibrate(deadline)? {
-                timeouts += 1;
+                prog.timeouts += 1;
             }
             let broken = self.find_breaking();
             if broken.is_empty() {
                 break;
             }
-            ke_before = ke_before.max(self.world.particles.kinetic_energy());
+            prog.ke_before = prog.ke_before.max(self.world.particles.kinetic_energy());
             self.break_particles(&broken);
             let sep = self.config.breakage.separation_steps;
             let mut done = 0;
@@ -418,14 +522,18 @@ impl Simulation {
                 let n = 100.min(sep - done);
                 self.servo_steps(n)?;
                 done += n;
-                ke_peak = ke_peak.max(self.world.particles.kinetic_energy());
+                prog.ke_peak = prog.ke_peak.max(self.world.particles.kinetic_energy());
             }
+            prog.rounds += 1;
             if self.world.particles.len() > self.config.stop.max_particles {
                 break;
             }
             if deadline.is_some_and(|d| Instant::now() > d) {
                 break;
             }
+            self.stage = Some(prog.clone());
+            between_rounds(self);
+            self.stage = None;
         }
         let sigma = self.sigma_v();
         let e = self.void_ratio();
@@ -439,7 +547,7 @@ impl Simulation {
             axial_strain: (self.h0 - gap) / self.h0,
             n_particles: p.len() as u64,
             n_broken: self.n_broken,
-            stage_broken: self.n_broken - broken_before,
+            stage_broken: self.n_broken - prog.broken_before,
             mean_coordination: self.world.mean_contacts(),
             work_per_solid_volume: self.work,
             surface_area: p
@@ -451,9 +559,9 @@ impl Simulation {
             steps: self.world.steps,
             wall_s: self.wall_s,
             dt: self.world.dt,
-            release_ke_peak: ke_peak,
-            release_ke_before: ke_before,
-            equilibrium_timeouts: timeouts,
+            release_ke_peak: prog.ke_peak,
+            release_ke_before: prog.ke_before,
+            equilibrium_timeouts: prog.timeouts,
         })
     }
 
