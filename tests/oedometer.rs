@@ -159,6 +159,69 @@ fn resumed_run_equals_uninterrupted_run_bitwise() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A stage record without its wall-clock time, bit for bit.
+fn record_bits(r: &dembreak::oedometer::StageRecord) -> Vec<u64> {
+    vec![
+        r.target.to_bits(),
+        r.sigma_v.to_bits(),
+        r.void_ratio.to_bits(),
+        r.n_particles,
+        r.n_broken,
+        r.stage_broken,
+        r.steps,
+        r.time.to_bits(),
+        r.dt.to_bits(),
+        r.work_per_solid_volume.to_bits(),
+        r.release_ke_peak.to_bits(),
+        r.release_ke_before.to_bits(),
+        r.equilibrium_timeouts,
+    ]
+}
+
+#[test]
+fn a_stage_resumed_between_its_breakage_rounds_equals_the_uninterrupted_stage() {
+    // Weak grains and 1 MPa stages: some stage has several rounds of breakage; a checkpoint
+    // is saved at its first round boundary, and the stage finished from it must equal the
+    // stage that ran on.
+    let mut c = small(1.0e6, 10e6);
+    c.breakage.fmax_strength = 5e6;
+    let mut a = Simulation::new(c).unwrap();
+    let dir = std::env::temp_dir().join(format!("dembreak-midstage-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ck = dir.join("sim.ckpt");
+    let mut saved = None;
+    for _ in 0..10 {
+        let mut at = None;
+        let rec = a
+            .run_stage_with(&mut |s: &Simulation| {
+                if at.is_none() {
+                    s.save_checkpoint(&ck).unwrap();
+                    at = Some(s.stage.clone().expect("a stage in progress"));
+                }
+            })
+            .expect("no failure")
+            .clone();
+        if let Some(progress) = at {
+            saved = Some((progress, rec));
+            break;
+        }
+    }
+    let (progress, rec_a) = saved.expect("no stage had two breakage rounds");
+    assert_eq!(progress.rounds, 1);
+    assert!(rec_a.stage_broken >= 1);
+    let mut b = Simulation::load_checkpoint(&ck).unwrap();
+    assert_eq!(b.stage.as_ref(), Some(&progress));
+    assert_eq!(b.target, rec_a.target, "the target is not raised twice");
+    let rec_b = b.run_stage().expect("no failure").clone();
+    assert!(b.stage.is_none());
+    assert_eq!(record_bits(&rec_a), record_bits(&rec_b));
+    assert_eq!(a.world.particles.position, b.world.particles.position);
+    assert_eq!(a.world.particles.strength, b.world.particles.strength);
+    // And the stages after it.
+    assert_eq!(run_series(&mut a, 1), run_series(&mut b, 1));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn thread_count_does_not_change_a_breakage_run() {
     let mut c = small(0.5e6, 1.5e6);

@@ -166,6 +166,7 @@ pub struct Checkpoint {
 /// The checkpoint layout written before mid-stage checkpoints existed (no `stage`, no
 /// header), still read so that older runs resume.
 #[derive(Deserialize)]
+#[cfg_attr(test, derive(Serialize))]
 struct CheckpointV1 {
     config: SceneConfig,
     world: WorldState,
@@ -490,11 +491,13 @@ impl Simulation {
         deadline: Option<Instant>,
         between_rounds: &mut dyn FnMut(&mut Simulation),
     ) -> Result<StageRecord, StepError> {
+        // The void ratio the stage starts from: the last stage's, or the prepared sample's
+        // (not the current one: a stage resumed mid-way has moved on).
         let e_prev = self
             .series
             .last()
             .map(|s| s.void_ratio)
-            .unwrap_or_else(|| self.void_ratio());
+            .unwrap_or(self.prep.void_ratio);
         let s_prev = self.series.last().map(|s| s.sigma_v).unwrap_or(0.0);
         let mut prog = match self.stage.take() {
             Some(p) => p,
@@ -578,5 +581,58 @@ impl Simulation {
         } else {
             None
         };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checkpoints_of_both_layouts_are_read_back_exactly() {
+        let mut c = SceneConfig::default();
+        c.sample.n_particles = 150;
+        c.sample.cylinder_diameter = 0.012;
+        c.sample.prep_platen_speed = 2.0;
+        c.numerics.density_scale = 100.0;
+        let mut sim = Simulation::new(c).unwrap();
+        sim.stage = Some(StageProgress {
+            broken_before: 3,
+            ke_peak: 1e-9,
+            ke_before: 2e-10,
+            timeouts: 1,
+            rounds: 2,
+        });
+        let dir = std::env::temp_dir().join(format!("dembreak-ckpt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("a.ckpt");
+        // Current layout, with a stage in progress.
+        sim.save_checkpoint(&path).unwrap();
+        assert_eq!(&std::fs::read(&path).unwrap()[..8], CHECKPOINT_MAGIC);
+        let back = Simulation::load_checkpoint(&path).unwrap();
+        assert_eq!(back.checkpoint(), sim.checkpoint());
+        // The first layout: no header, no stage in progress.
+        let ck = sim.checkpoint();
+        let v1 = CheckpointV1 {
+            config: ck.config.clone(),
+            world: ck.world.clone(),
+            target: ck.target,
+            n_broken: ck.n_broken,
+            work: ck.work,
+            h0: ck.h0,
+            series: ck.series.clone(),
+            stop: ck.stop.clone(),
+            wall_s: ck.wall_s,
+            prep: ck.prep.clone(),
+        };
+        std::fs::write(&path, bincode::serialize(&v1).unwrap()).unwrap();
+        let old = Simulation::load_checkpoint(&path).unwrap();
+        assert_eq!(old.checkpoint(), Checkpoint { stage: None, ..ck });
+        // A truncated file is an error that names it.
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+        let e = Simulation::load_checkpoint(&path).unwrap_err();
+        assert!(e.contains("a.ckpt"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
