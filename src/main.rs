@@ -35,8 +35,14 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Discard the folder's previous results (also of another campaign) and start over.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "extend")]
         restart: bool,
+        /// Continue the folder's campaign under this file's stop limits: the file may differ
+        /// from the folder's campaign only in stop.* (e.g. a higher max_stress or
+        /// max_particles); unfinished simulations continue from their checkpoints, finished
+        /// ones are kept.
+        #[arg(long)]
+        extend: bool,
         /// Plain log lines instead of progress bars.
         #[arg(long)]
         log: bool,
@@ -345,8 +351,9 @@ fn main() -> ExitCode {
             out,
             threads,
             restart,
+            extend,
             log,
-        } => report(campaign::cmd_run(&file, out, threads, restart, log)),
+        } => report(campaign::cmd_run(&file, out, threads, restart, extend, log)),
         Command::Resume { dir, threads, log } => report(campaign::cmd_resume(&dir, threads, log)),
         Command::Validate { file } => printed(campaign::cmd_validate(&file)),
         Command::Status { dir } => printed(campaign::cmd_status(&dir)),

@@ -811,3 +811,87 @@ fn sim_command_prints_each_stage_and_writes_hdf5() {
     assert!(stderr(&o).contains("sample.diameter"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn an_extended_campaign_continues_under_its_new_stop_limits() {
+    let _g = serial();
+    let dir = tmpdir("extend");
+    let big = tiny_campaign("extend", "criteria: [fmax]\n");
+    let small = big.replace("max_stress: 2.0e6", "max_stress: 1.0e6");
+    assert_ne!(big, small);
+    std::fs::write(dir.join("big.yaml"), &big).unwrap();
+    std::fs::write(dir.join("small.yaml"), &small).unwrap();
+    let o = run_bin(&["run", "big.yaml", "--out", "ref", "--log"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    // Start the 1 MPa campaign and kill it after its first checkpoint: unfinished.
+    let out = dir.join("out");
+    let mut cmd = bin();
+    cmd.args(["run", "small.yaml", "--out", "out", "--log"])
+        .current_dir(&dir);
+    assert!(
+        kill_when(cmd, || !ckpt_inodes(&out).is_empty()),
+        "finished before the kill"
+    );
+    // The 2 MPa campaign is refused there without --extend ...
+    let o = run_bin(&["run", "big.yaml", "--out", "out"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    assert!(stderr(&o).contains("--extend"), "{}", stderr(&o));
+    // ... and with --extend when anything but the stop limits changed (named in the error).
+    let other = big.replace("stress_increment: 0.5e6", "stress_increment: 0.25e6");
+    std::fs::write(dir.join("other.yaml"), &other).unwrap();
+    let o = run_bin(&["run", "other.yaml", "--out", "out", "--extend"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("loading.stress_increment"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("campaign.yaml")).unwrap(),
+        small
+    );
+    // Extended: the result is the uninterrupted 2 MPa run, bit for bit.
+    let o = run_bin(
+        &["run", "big.yaml", "--out", "out", "--extend", "--log"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}\n{}", stdout(&o), stderr(&o));
+    assert!(
+        stdout(&o).contains("resumed from checkpoint"),
+        "{}",
+        stdout(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("campaign.yaml")).unwrap(),
+        big
+    );
+    let name = "fmax-m3.3-s1.h5";
+    let (a, b) = (dir.join("ref").join(name), out.join(name));
+    let (sa, sb) = (io::read_series(&a).unwrap(), io::read_series(&b).unwrap());
+    assert_eq!(sa.len(), 4, "four 0.5 MPa stages to 2 MPa");
+    assert_eq!(
+        format!("{:?}", series_without_wall(&sa)),
+        format!("{:?}", series_without_wall(&sb))
+    );
+    let (ha, hb) = (io::read_header(&a).unwrap(), io::read_header(&b).unwrap());
+    assert_eq!(ha.snapshots, hb.snapshots);
+    assert_eq!(
+        ha.info.config_yaml, hb.info.config_yaml,
+        "the new limits are recorded"
+    );
+    assert_eq!(hb.status, io::Status::Done);
+
+    // A simulation that finished under the earlier limits is kept, and said so.
+    let o = run_bin(&["run", "small.yaml", "--out", "done", "--log"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = std::fs::read(dir.join("done").join(name)).unwrap();
+    let o = run_bin(
+        &["run", "big.yaml", "--out", "done", "--extend", "--log"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("not continued"), "{}", stdout(&o));
+    assert_eq!(std::fs::read(dir.join("done").join(name)).unwrap(), before);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -242,3 +242,48 @@ fn thread_count_does_not_change_a_breakage_run() {
     assert_eq!(one.0, two.0);
     assert_eq!(one.1, two.1);
 }
+
+#[test]
+fn the_time_step_limit_ends_a_breakage_cascade_after_its_first_round() {
+    // The first stage of this scene has several breakage rounds; its first fragments lower
+    // the time step. With stop.min_time_step just below the starting time step, the run must
+    // stop right after the first round, not after the whole cascade.
+    let mut c = small(1.0e6, 10e6);
+    c.breakage.fmax_strength = 5e6;
+    let mut free = Simulation::new(c.clone()).unwrap();
+    let dt0 = free.world.dt;
+    let mut first_round = None;
+    let mut rec = None;
+    for _ in 0..10 {
+        let r = free
+            .run_stage_with(&mut |s: &Simulation| {
+                if first_round.is_none() {
+                    first_round = Some((s.n_broken, s.world.particles.len() as u64));
+                }
+            })
+            .expect("no failure")
+            .clone();
+        if r.stage_broken > 0 {
+            rec = Some(r);
+            break;
+        }
+    }
+    let rec = rec.expect("a stage with breakage");
+    let (broken_1, n_1) = first_round.expect("that stage had more than one round");
+    assert!(rec.n_broken > broken_1);
+    assert!(rec.dt < dt0);
+
+    c.stop.min_time_step = 0.999 * dt0;
+    let mut limited = Simulation::new(c).unwrap();
+    while !limited.is_done() {
+        limited.run_stage().expect("no failure");
+    }
+    assert_eq!(
+        limited.stop,
+        Some(dembreak::oedometer::StopReason::MinTimeStep)
+    );
+    let last = limited.series.last().unwrap();
+    assert_eq!(last.target, rec.target);
+    assert_eq!((last.n_broken, last.n_particles), (broken_1, n_1));
+    assert!(last.dt < 0.999 * dt0);
+}

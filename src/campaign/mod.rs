@@ -84,13 +84,14 @@ pub fn summary_text(s: &RunSummary) -> String {
     )
 }
 
-/// `dembreak run FILE [--out DIR] [--threads N] [--restart]`: checks the whole campaign
+/// `dembreak run FILE [--out DIR] [--threads N] [--restart | --extend]`: checks the whole campaign
 /// (nothing is written for a bad file), then runs it (see [`run_campaign`]).
 pub fn cmd_run(
     file: &Path,
     out: Option<PathBuf>,
     threads: usize,
     restart: bool,
+    extend: bool,
     log: bool,
 ) -> Result<RunSummary, String> {
     let (c, text) = Campaign::load(file).map_err(|e| e.to_string())?;
@@ -103,6 +104,7 @@ pub fn cmd_run(
             out,
             threads,
             restart,
+            extend,
         },
         progress.as_ref(),
     )
@@ -126,6 +128,7 @@ pub fn cmd_resume(dir: &Path, threads: usize, log: bool) -> Result<RunSummary, S
             out: dir.to_path_buf(),
             threads,
             restart: false,
+            extend: false,
         },
         progress.as_ref(),
     )

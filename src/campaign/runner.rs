@@ -138,6 +138,10 @@ pub struct RunOptions {
     pub threads: usize,
     /// Discard previous results in `out` (also those of a different campaign) and start over.
     pub restart: bool,
+    /// Accept a campaign that differs from the folder's only in the stop limits (`stop.*`)
+    /// of its simulations: unfinished simulations continue from their checkpoints under the
+    /// new limits; finished ones are kept as they are.
+    pub extend: bool,
 }
 
 /// How one simulation of a run ended.
@@ -362,9 +366,14 @@ fn run_inner(
 
     let mut resumed = None;
     if let Some(ck) = ckpt.as_deref().filter(|c| c.exists()) {
-        let sim = Simulation::load_checkpoint(ck)
+        let mut sim = Simulation::load_checkpoint(ck)
             .map_err(|e| format!("cannot resume from the checkpoint: {e} (use --restart)"))?;
         if sim.config == *scene {
+            resumed = Some(sim);
+        } else if difference_outside_stop(&sim.config, scene).is_none() {
+            // New stop limits (an extended campaign): they only decide when to stop, so
+            // the continued run is the one an uninterrupted run with them would give.
+            sim.config.stop = scene.stop.clone();
             resumed = Some(sim);
         }
     }
@@ -379,6 +388,7 @@ fn run_inner(
                 None => None,
             };
             if let Some(f) = &mut file {
+                f.set_config_yaml(&info.config_yaml);
                 f.write_main(&rows(&sim), Status::Running, "", "")
                     .map_err(e2s)?;
             }
@@ -532,26 +542,108 @@ pub fn thread_count(requested: usize) -> usize {
     }
 }
 
+/// The first setting (dotted path) in which two scenes differ outside `stop`, with both
+/// values; None when they differ at most in their stop limits.
+pub fn difference_outside_stop(a: &SceneConfig, b: &SceneConfig) -> Option<String> {
+    fn first(a: &serde_json::Value, b: &serde_json::Value, path: &str) -> Option<String> {
+        use serde_json::Value;
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                keys.into_iter().find_map(|k| {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    if p == "stop" {
+                        return None;
+                    }
+                    match (x.get(k), y.get(k)) {
+                        (Some(u), Some(v)) => first(u, v, &p),
+                        (u, v) => Some(format!("{p} ({u:?} -> {v:?})")),
+                    }
+                })
+            }
+            _ if a == b => None,
+            _ => Some(format!("{path} ({a} -> {b})")),
+        }
+    }
+    let (a, b) = (serde_json::to_value(a).ok()?, serde_json::to_value(b).ok()?);
+    first(&a, &b, "")
+}
+
+/// Checks that campaign `new` extends the campaign `old` stored in a folder: the same
+/// simulations in the same order, whose scenes differ at most in their stop limits.
+pub fn check_extension(old: &Campaign, new: &Campaign) -> Result<(), String> {
+    let names = |c: &Campaign| {
+        c.simulations
+            .iter()
+            .map(|s| s.name.clone())
+            .collect::<Vec<_>>()
+    };
+    if old.name != new.name || names(old) != names(new) {
+        return Err(format!(
+            "--extend: {} does not have the same simulations as the folder's campaign {} \
+             (only the stop limits may change)",
+            new.file.display(),
+            old.name
+        ));
+    }
+    for (a, b) in old.simulations.iter().zip(&new.simulations) {
+        if let Some(d) = difference_outside_stop(&a.scene, &b.scene) {
+            return Err(format!(
+                "--extend: simulation {} differs in {d}; only the stop limits (stop.*) may \
+                 change when a campaign is extended",
+                a.name
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Checks the output folder against the campaign before anything is written: a folder of a
-/// different campaign (manifest hash mismatch) is refused unless `restart`. Returns the
-/// manifest found, if any.
-pub fn check_folder(c: &Campaign, out: &Path, restart: bool) -> Result<Option<Manifest>, String> {
+/// different campaign (manifest hash mismatch) is refused unless `restart`, or, with
+/// `extend`, unless the folder's campaign (its `campaign.yaml`) differs from `c` only in stop
+/// limits ([`check_extension`]). Returns the manifest found, if any.
+pub fn check_folder(
+    c: &Campaign,
+    out: &Path,
+    restart: bool,
+    extend: bool,
+) -> Result<Option<Manifest>, String> {
     if !out.join(MANIFEST).exists() {
         return Ok(None);
     }
     let old = Manifest::read(out).map_err(|e| {
         format!("{e}: unreadable manifest; use --restart to discard the folder's results")
     })?;
+    if old.hash != c.hash() && extend && !restart {
+        let (stored, _) = Campaign::load(&out.join(CAMPAIGN_COPY))
+            .map_err(|e| format!("--extend: the folder's campaign: {e}"))?;
+        check_extension(&stored, c)?;
+        return Ok(Some(old));
+    }
     if old.hash != c.hash() && !restart {
+        let only_stop = Campaign::load(&out.join(CAMPAIGN_COPY))
+            .is_ok_and(|(stored, _)| check_extension(&stored, c).is_ok());
         return Err(format!(
             "{}: holds results of a different campaign ({} with hash {}; {} has hash {}): \
              refusing to mix them. Use --restart to discard those results, or --out to choose \
-             another folder",
+             another folder{}",
             out.display(),
             old.name,
             old.hash,
             c.file.display(),
-            c.hash()
+            c.hash(),
+            if only_stop {
+                "; only stop limits differ: --extend continues the unfinished simulations \
+                 under the new limits"
+            } else {
+                ""
+            }
         ));
     }
     Ok(Some(old))
@@ -573,7 +665,15 @@ pub fn run_campaign(
     progress: &dyn Progress,
 ) -> Result<RunSummary, String> {
     let out = &opts.out;
-    let old = check_folder(c, out, opts.restart)?;
+    let old = check_folder(c, out, opts.restart, opts.extend)?;
+    // With --extend, the stop limits the folder's simulations ran under.
+    let stored_stop: Vec<_> = if opts.extend && old.is_some() {
+        Campaign::load(&out.join(CAMPAIGN_COPY))
+            .map(|(s, _)| s.simulations.iter().map(|x| x.scene.stop.clone()).collect())
+            .unwrap_or_default()
+    } else {
+        Vec::new()
+    };
     fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
     let _lock = FolderLock::acquire(out)?;
     if opts.restart {
@@ -596,6 +696,17 @@ pub fn run_campaign(
     let mut skipped = Vec::new();
     for (i, s) in c.simulations.iter().enumerate() {
         match finished_outcome(out, &s.name)? {
+            Some((Outcome::Skipped(m), _))
+                if stored_stop.get(i).is_some_and(|x| *x != s.scene.stop) =>
+            {
+                skipped.push((
+                    i,
+                    Outcome::Skipped(format!(
+                        "{m}; finished under the earlier stop limits, not continued: a finished \
+                         simulation keeps no checkpoint"
+                    )),
+                ))
+            }
             Some((o, _)) => skipped.push((i, o)),
             None => todo.push(i),
         }

@@ -687,6 +687,12 @@ impl SimulationFile {
         format!("{}.h5.d/snap-{}.h5", self.info.name, snapshot_name(index))
     }
 
+    /// Replaces the scene recorded in the root attribute `config_yaml` (from the next write
+    /// of the main file on): an extended campaign continues under new stop limits.
+    pub fn set_config_yaml(&mut self, yaml: &str) {
+        self.info.config_yaml = yaml.to_owned();
+    }
+
     /// The run description.
     pub fn info(&self) -> &RunInfo {
         &self.info

@@ -286,9 +286,11 @@ impl NumericsConfig {
 pub struct StopConfig {
     /// Largest target vertical stress, Pa. Default 20e6.
     pub max_stress: f64,
-    /// Stop when the time step falls below this, s. Default 1e-9.
+    /// Stop when the time step falls below this, s. Default 1e-9. Checked after every
+    /// breakage round: the stage in progress ends there (recorded without equilibrium).
     pub min_time_step: f64,
-    /// Stop when the particle count exceeds this. Default 100000.
+    /// Stop when the particle count exceeds this. Default 100000. Checked after every
+    /// breakage round, like `min_time_step`.
     pub max_particles: usize,
     /// Stop after this much wall-clock time, s. Default none.
     pub wall_clock_s: Option<f64>,

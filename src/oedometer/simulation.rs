@@ -528,7 +528,12 @@ impl Simulation {
                 prog.ke_peak = prog.ke_peak.max(self.world.particles.kinetic_energy());
             }
             prog.rounds += 1;
-            if self.world.particles.len() > self.config.stop.max_particles {
+            // The particle-count and time-step limits end the stage at once (recorded
+            // without equilibrium): each further round of a comminution cascade would cost
+            // more than the last.
+            if self.world.particles.len() > self.config.stop.max_particles
+                || self.world.dt < self.config.stop.min_time_step
+            {
                 break;
             }
             if deadline.is_some_and(|d| Instant::now() > d) {
