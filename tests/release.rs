@@ -120,3 +120,100 @@ fn release_of_a_squeezed_grain_is_bounded_and_decays() {
     println!("no release: peak KE {peak0:.3e} J, failure {failure0:?}");
     assert!(failure0.is_some() || peak0 > 20.0 * peak);
 }
+
+/// The most loaded grain of a simulation's sample, with its minor principal direction and
+/// largest contact force (the arguments of `Simulation::break_particles`).
+fn most_loaded(
+    sim: &dembreak::oedometer::Simulation,
+    among: &[u64],
+) -> Vec<(usize, [f64; 3], f64)> {
+    let w = &sim.world;
+    let loads = w.particle_loads();
+    let p = &w.particles;
+    let mut slots: Vec<usize> = (0..p.len())
+        .filter(|&k| among.is_empty() || among.contains(&p.id[k]))
+        .collect();
+    if among.is_empty() {
+        let best = *slots
+            .iter()
+            .max_by(|&&a, &&b| loads.fmax[a].total_cmp(&loads.fmax[b]))
+            .unwrap();
+        slots = vec![best];
+    }
+    slots
+        .into_iter()
+        .map(|k| {
+            (
+                k,
+                principal_stresses(loads.stress[k]).directions[2],
+                loads.fmax[k],
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn siblings_broken_again_while_squeezed_inherit_the_release() {
+    use dembreak::oedometer::{SceneConfig, Simulation};
+    // 150 grains pressed to 4 MPa (unbreakable by themselves), then the most loaded grain is
+    // broken, and after 20 steps (its siblings still squeezed together, their overlap held at
+    // the release cap) both fragments are broken again. Their fragments overlap each other
+    // by up to the siblings' overlap: without inheriting the release, the full Hertz force of
+    // that overlap acts at once.
+    let mut c = SceneConfig::default();
+    c.sample.n_particles = 150;
+    c.sample.cylinder_diameter = 0.012;
+    c.sample.prep_platen_speed = 2.0;
+    c.numerics.density_scale = 100.0;
+    c.loading.stress_increment = 1.0e6;
+    c.breakage.fmax_strength = 1e12;
+    let mut base = Simulation::new(c).unwrap();
+    for _ in 0..4 {
+        base.run_stage().expect("no failure");
+    }
+    assert_eq!(base.n_broken, 0);
+    let run = |inherit: bool| {
+        let mut sim = base.clone();
+        let first = most_loaded(&sim, &[]);
+        let r_parent = sim.world.particles.radius[first[0].0];
+        let next = sim.world.particles.next_id;
+        sim.break_particles(&first);
+        sim.servo_steps(20).unwrap();
+        let n_rel = sim.world.release.len();
+        let second = most_loaded(&sim, &[next, next + 1]);
+        assert_eq!(second.len(), 2);
+        sim.break_particles(&second);
+        let inherited = sim.world.release.len() - n_rel - 2;
+        if !inherit {
+            // What the code did before: only the new sibling pairs are released.
+            let keep = sim.world.release.len() - inherited;
+            sim.world.release.truncate(keep);
+        }
+        let r_f = 0.794 * 0.794 * r_parent;
+        let mut max_speed = 0.0f64;
+        let mut failure = None;
+        for _ in 0..200 {
+            if let Err(e) = sim.servo_steps(10) {
+                failure = Some(e.to_string());
+                break;
+            }
+            for v in &sim.world.particles.velocity {
+                max_speed = max_speed.max(norm(*v));
+            }
+        }
+        (inherited, max_speed * sim.world.dt / r_f, failure)
+    };
+    let (inherited, travel, failure) = run(true);
+    println!(
+        "inherited releases {inherited}, largest travel per step {travel:.2e} r_f, {failure:?}"
+    );
+    assert!(inherited >= 1, "the cousin fragments do not overlap?");
+    assert!(failure.is_none(), "{failure:?}");
+    assert!(
+        travel < 0.01,
+        "a fragment moves {travel} of its radius per step"
+    );
+    let (_, travel0, failure0) = run(false);
+    println!("without inheritance: largest travel per step {travel0:.2e} r_f, {failure0:?}");
+    assert!(failure0.is_some() || travel0 > 10.0 * travel);
+}

@@ -10,12 +10,14 @@
 //! - [`weibull`]: Weibull strengths with a size effect, and a reproducible per-particle stream of
 //!   uniform numbers that does not depend on scheduling;
 //! - [`fragment`]: replacement of a broken sphere by two equal spheres of the same total volume,
-//!   placed on the minor principal stress direction inside the parent.
+//!   placed on the minor principal stress direction inside the parent;
+//! - [`inherit`]: the overlaps fragments inherit from a sibling contact still being released.
 //!
 //! Units are SI (m, N, Pa).
 
 pub mod criteria;
 pub mod fragment;
+pub mod inherit;
 pub mod stress;
 pub mod weibull;
 

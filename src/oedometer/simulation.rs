@@ -13,12 +13,14 @@
 use super::config::{ReleaseMode, SceneConfig};
 use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
 use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain};
+use crate::breakage::inherit::inherited_overlaps;
 use crate::breakage::{principal_stresses, WeibullStrength};
 use crate::dynamics::particles::NewParticle;
 use crate::pipeline::world::SiblingRelease;
 use crate::pipeline::{StepError, World, WorldState};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use std::time::Instant;
 
 /// Why a simulation ended.
@@ -335,7 +337,7 @@ impl Simulation {
     }
 
     /// Runs `n` steps with the servo driving the top platen towards the target.
-    fn servo_steps(&mut self, n: u64) -> Result<(), StepError> {
+    pub fn servo_steps(&mut self, n: u64) -> Result<(), StepError> {
         let target = self.target;
         let a = area(&self.config);
         let gain = self.config.loading.servo_gain;
@@ -354,7 +356,7 @@ impl Simulation {
     }
 
     /// Runs the servo until equilibrium (or the step limit); returns true on a timeout.
-    fn equilibrate(&mut self, deadline: Option<Instant>) -> Result<bool, StepError> {
+    pub fn equilibrate(&mut self, deadline: Option<Instant>) -> Result<bool, StepError> {
         let l = self.config.loading.clone();
         let mut steps = 0u64;
         loop {
@@ -403,7 +405,7 @@ impl Simulation {
     }
 
     /// Replaces the given particles by their fragments.
-    fn break_particles(&mut self, broken: &[(usize, [f64; 3], f64)]) {
+    pub fn break_particles(&mut self, broken: &[(usize, [f64; 3], f64)]) {
         let b = self.config.breakage.clone();
         let w = self.weibull.expect("breakage on");
         let seed = self.config.seed;
@@ -437,9 +439,70 @@ impl Simulation {
             }
             next_id += 2;
         }
+        if b.release.mode == ReleaseMode::Ramp {
+            releases.extend(self.inherited_releases(broken, &new));
+        }
         self.world.modify_particles(Some(&keep), &new);
         self.world.release.extend(releases);
         self.n_broken += broken.len() as u64;
+    }
+
+    /// The releases the fragments `new` (two per entry of `broken`, in order) inherit from
+    /// the sibling releases in progress of their parents ([`inherited_overlaps`]): the
+    /// overlap with the parent's sibling (or its fragments) is released over
+    /// `breakage.release.steps` with the cap of the parent's release.
+    fn inherited_releases(
+        &self,
+        broken: &[(usize, [f64; 3], f64)],
+        new: &[NewParticle],
+    ) -> Vec<SiblingRelease> {
+        let w = &self.world;
+        let p = &w.particles;
+        if w.release.is_empty() {
+            return Vec::new();
+        }
+        let mut frags = HashMap::new();
+        for (k, &(slot, _, _)) in broken.iter().enumerate() {
+            let id = p.next_id + 2 * k as u64;
+            let f = |j: usize| {
+                (
+                    id + j as u64,
+                    new[2 * k + j].position,
+                    new[2 * k + j].radius,
+                )
+            };
+            frags.insert(p.id[slot], [f(0), f(1)]);
+        }
+        let active: Vec<(u64, u64, f64)> = w
+            .release
+            .iter()
+            .filter(|r| frags.contains_key(&r.id_a) || frags.contains_key(&r.id_b))
+            .map(|r| (r.id_a, r.id_b, r.force_cap))
+            .collect();
+        if active.is_empty() {
+            return Vec::new();
+        }
+        let mut slot_of = HashMap::new();
+        for &(a, b, _) in &active {
+            slot_of.insert(a, usize::MAX);
+            slot_of.insert(b, usize::MAX);
+        }
+        for (k, id) in p.id.iter().enumerate() {
+            if let Some(s) = slot_of.get_mut(id) {
+                *s = k;
+            }
+        }
+        let survivor = |id: u64| {
+            slot_of
+                .get(&id)
+                .filter(|&&k| k != usize::MAX)
+                .map(|&k| (p.position[k], p.radius[k]))
+        };
+        let steps = self.config.breakage.release.steps;
+        inherited_overlaps(&active, &frags, survivor)
+            .into_iter()
+            .map(|o| SiblingRelease::new(o.id_a, o.id_b, o.overlap, steps, o.force_cap))
+            .collect()
     }
 
     /// Runs one loading stage (or the rest of the stage in progress) and records it; sets
