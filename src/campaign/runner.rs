@@ -15,9 +15,9 @@
 //! whole series, then the checkpoint. A SIGKILL at any moment therefore leaves a checkpoint
 //! that is at most one stage behind the HDF5 file; resuming rewrites the file's series from
 //! the checkpoint and runs the lost stage (or the lost rounds of a stage) again, which
-//! reproduces them bit for bit (a snapshot of the same index is replaced by an identical one). The final snapshot is written before
-//! the status "done", and the checkpoint is removed only after consolidation, so a finished
-//! simulation is never run again.
+//! reproduces them bit for bit (a snapshot of the same index is replaced by an identical
+//! one). The final snapshot is written before the status "done", and the checkpoint is
+//! removed only after consolidation, so a finished simulation is never run again.
 
 use super::expand::{Campaign, SimSpec};
 use super::progress::{Outcome, Progress};
@@ -571,8 +571,10 @@ pub fn difference_outside_stop(a: &SceneConfig, b: &SceneConfig) -> Option<Strin
             _ => Some(format!("{path} ({a} -> {b})")),
         }
     }
-    let (a, b) = (serde_json::to_value(a).ok()?, serde_json::to_value(b).ok()?);
-    first(&a, &b, "")
+    match (serde_json::to_value(a), serde_json::to_value(b)) {
+        (Ok(a), Ok(b)) => first(&a, &b, ""),
+        _ => Some("(a scene that cannot be compared)".into()),
+    }
 }
 
 /// Checks that campaign `new` extends the campaign `old` stored in a folder: the same
