@@ -3,9 +3,9 @@
 # days on one core. Everything else is the paper's set-up and the scene defaults.
 # Run (resumable: run the same command again after an interruption):
 #   cargo run --release -- run campaigns/criteria.yaml --log
-# The runs of results/criteria started with max_particles 30000 and were extended to 60000
-# (`run ... --extend`) before any simulation reached it: the p run passed 20 000 particles at
-# 15 MPa.
+# max_particles was 30000 for the first runs (made before the inherited-release fix), which
+# were extended to 60000 with `run ... --extend` when their p run passed 20 000 particles at
+# 15 MPa; the runs of results/criteria started with 60000.
 name: criteria
 base:
   numerics:
