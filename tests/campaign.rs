@@ -510,6 +510,25 @@ fn campaign_files_pass_the_h5py_checker() {
                 .unwrap();
             assert!(o.status.success(), "check_h5: {}{}", stdout(&o), stderr(&o));
             println!("{}", stdout(&o).trim());
+            // The four criteria recomputed in Python from the stored stress tensors and
+            // contact forces: the run's own one must equal the stored char_stress.
+            let o = Command::new("python3")
+                .arg(concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/scripts/criteria_compare.py"
+                ))
+                .arg(&h5)
+                .env("HDF5_USE_FILE_LOCKING", "FALSE")
+                .output()
+                .unwrap();
+            let text = stdout(&o);
+            println!("{}", text.trim());
+            assert!(
+                o.status.success(),
+                "criteria_compare: {text}{}",
+                stderr(&o)
+            );
+            assert!(text.contains(&format!("self-check ({}", sim.criterion.name())));
         }
     }
     // Status: every simulation done, with its stress and particle count.
