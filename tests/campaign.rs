@@ -523,11 +523,7 @@ fn campaign_files_pass_the_h5py_checker() {
                 .unwrap();
             let text = stdout(&o);
             println!("{}", text.trim());
-            assert!(
-                o.status.success(),
-                "criteria_compare: {text}{}",
-                stderr(&o)
-            );
+            assert!(o.status.success(), "criteria_compare: {text}{}", stderr(&o));
             assert!(text.contains(&format!("self-check ({}", sim.criterion.name())));
         }
     }
