@@ -1,0 +1,19 @@
+# The p and sigma1 runs of campaigns/criteria.yaml with a comminution limit: fragments
+# smaller than 0.1 mm (1/20 of the 2 mm grains) do not break again, which bounds the time step
+# at that of a 0.1 mm grain (the paper stopped its p run at 17 MPa when the time step became
+# too small). Everything else is criteria.yaml's; the runs are identical to criteria.yaml's
+# until the first fragment under 0.1 mm appears. Not run for results/ yet.
+# Run (resumable: run the same command again after an interruption):
+#   cargo run --release -- run campaigns/criteria-limit.yaml --log
+name: criteria-limit
+base:
+  numerics:
+    density_scale: 100
+  breakage:
+    min_diameter: 0.1e-3
+  stop:
+    max_stress: 25.0e6
+    max_particles: 60000
+criteria: [p, sigma1]
+seeds: [1]
+weibull_moduli: [3.3]
