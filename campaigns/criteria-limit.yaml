@@ -2,7 +2,7 @@
 # smaller than 0.1 mm (1/20 of the 2 mm grains) do not break again, which bounds the time step
 # at that of a 0.1 mm grain (the paper stopped its p run at 17 MPa when the time step became
 # too small). Everything else is criteria.yaml's; the runs are identical to criteria.yaml's
-# until the first fragment under 0.1 mm appears. Not run for results/ yet.
+# until the first fragment under 0.1 mm appears. Results: results/criteria-limit/
 # Run (resumable: run the same command again after an interruption):
 #   cargo run --release -- run campaigns/criteria-limit.yaml --log
 name: criteria-limit
