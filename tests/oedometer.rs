@@ -1,6 +1,7 @@
 //! The oedometer procedure: loading without breakage, breakage on a small sample, exact
 //! resume from a checkpoint, and independence of the thread count.
 
+use dembreak::campaign::{checkpoint_stage, SimState, SimStatus, StageInProgress};
 use dembreak::oedometer::sample::{platen_gap, WALL_BOTTOM, WALL_CYLINDER, WALL_TOP};
 use dembreak::oedometer::{SceneConfig, Simulation};
 
@@ -190,13 +191,23 @@ fn a_stage_resumed_between_its_breakage_rounds_equals_the_uninterrupted_stage() 
     std::fs::create_dir_all(&dir).unwrap();
     let ck = dir.join("sim.ckpt");
     let mut saved = None;
+    let mut seen = None;
     for _ in 0..10 {
         let mut at = None;
         let rec = a
             .run_stage_with(&mut |s: &Simulation| {
                 if at.is_none() {
                     s.save_checkpoint(&ck).unwrap();
-                    at = Some(s.stage.clone().expect("a stage in progress"));
+                    let p = s.stage.clone().expect("a stage in progress");
+                    seen = Some(StageInProgress {
+                        target: s.target,
+                        rounds: p.rounds,
+                        broken: s.n_broken - p.broken_before,
+                        n_particles: s.world.particles.len(),
+                        dt: s.world.dt,
+                        wall_s: s.wall_s,
+                    });
+                    at = Some(p);
                 }
             })
             .expect("no failure")
@@ -208,12 +219,37 @@ fn a_stage_resumed_between_its_breakage_rounds_equals_the_uninterrupted_stage() 
     }
     let (progress, rec_a) = saved.expect("no stage had two breakage rounds");
     assert_eq!(progress.rounds, 1);
+    // What `dembreak status` reports of this checkpoint: the state at the round boundary.
+    let seen = seen.unwrap();
+    assert!(seen.broken >= 1 && seen.n_particles > 150, "{seen:?}");
+    assert_eq!(checkpoint_stage(&ck).unwrap(), Some(seen.clone()));
+    let line = SimStatus {
+        name: "x".into(),
+        state: SimState::Interrupted { checkpoint: true },
+        stages: 3,
+        sigma_v: Some(3e6),
+        max_stress: 10e6,
+        n_particles: Some(150),
+        wall_s: Some(1.0),
+        in_stage: Some(seen.clone()),
+        checkpoint_error: None,
+    }
+    .to_string();
+    let want = format!(
+        "checkpoint inside stage 4: target {:.3} MPa, 1 breakage rounds, +{} broken, N {}",
+        seen.target / 1e6,
+        seen.broken,
+        seen.n_particles
+    );
+    assert!(line.contains(&want), "{line}");
     assert!(rec_a.stage_broken >= 1);
     let mut b = Simulation::load_checkpoint(&ck).unwrap();
     assert_eq!(b.stage.as_ref(), Some(&progress));
     assert_eq!(b.target, rec_a.target, "the target is not raised twice");
     let rec_b = b.run_stage().expect("no failure").clone();
     assert!(b.stage.is_none());
+    b.save_checkpoint(&ck).unwrap();
+    assert_eq!(checkpoint_stage(&ck).unwrap(), None, "between two stages");
     assert_eq!(record_bits(&rec_a), record_bits(&rec_b));
     assert_eq!(a.world.particles.position, b.world.particles.position);
     assert_eq!(a.world.particles.strength, b.world.particles.strength);

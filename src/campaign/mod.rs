@@ -23,7 +23,7 @@ pub use runner::{
     MANIFEST,
 };
 pub use spec::{CampaignSpec, SpecError};
-pub use status::{campaign_status, SimState, SimStatus};
+pub use status::{campaign_status, checkpoint_stage, SimState, SimStatus, StageInProgress};
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

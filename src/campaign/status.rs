@@ -3,6 +3,7 @@
 
 use super::runner::{lock_holder, sim_paths, Manifest};
 use crate::io::{self, Status};
+use crate::oedometer::Simulation;
 use std::fmt;
 use std::path::Path;
 
@@ -38,6 +39,24 @@ impl SimState {
     }
 }
 
+/// A stage caught between two of its breakage rounds by the simulation's last (mid-stage)
+/// checkpoint: what a resume starts from, ahead of the recorded stages.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageInProgress {
+    /// Target vertical stress of the stage, Pa.
+    pub target: f64,
+    /// Breakage rounds (equilibrium, breakage, separation) done in the stage.
+    pub rounds: u64,
+    /// Breakages in the stage so far.
+    pub broken: u64,
+    /// Particles now.
+    pub n_particles: usize,
+    /// Time step now, s.
+    pub dt: f64,
+    /// Wall-clock seconds of computation behind the checkpoint, s.
+    pub wall_s: f64,
+}
+
 /// The status of one simulation of a campaign folder.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimStatus {
@@ -55,6 +74,11 @@ pub struct SimStatus {
     pub n_particles: Option<u64>,
     /// Wall-clock time spent so far, s.
     pub wall_s: Option<f64>,
+    /// The stage in progress in the checkpoint of an unfinished simulation, if its last
+    /// checkpoint was written inside a stage.
+    pub in_stage: Option<StageInProgress>,
+    /// Why the checkpoint of an unfinished simulation could not be read, if it could not.
+    pub checkpoint_error: Option<String>,
 }
 
 impl fmt::Display for SimStatus {
@@ -87,7 +111,25 @@ impl fmt::Display for SimStatus {
             self.state.word(),
             self.max_stress / 1e6,
             self.stages,
-        )
+        )?;
+        if let Some(p) = &self.in_stage {
+            write!(
+                f,
+                "; checkpoint inside stage {}: target {:.3} MPa, {} breakage rounds, +{} broken, \
+                 N {}, dt {:.3e} s, wall {:.1} s",
+                self.stages + 1,
+                p.target / 1e6,
+                p.rounds,
+                p.broken,
+                p.n_particles,
+                p.dt,
+                p.wall_s
+            )?;
+        }
+        if let Some(e) = &self.checkpoint_error {
+            write!(f, "; checkpoint unreadable: {e}")?;
+        }
+        Ok(())
     }
 }
 
@@ -106,6 +148,8 @@ pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, String> {
             max_stress: s.max_stress,
             n_particles: None,
             wall_s: None,
+            in_stage: None,
+            checkpoint_error: None,
         };
         if h5.exists() {
             let header = io::read_header(&h5).map_err(|e| e.to_string())?;
@@ -124,8 +168,29 @@ pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, String> {
                     checkpoint: ck.exists(),
                 },
             };
+            let unfinished = matches!(st.state, SimState::Running | SimState::Interrupted { .. });
+            if unfinished && ck.exists() {
+                match checkpoint_stage(&ck) {
+                    Ok(p) => st.in_stage = p,
+                    Err(e) => st.checkpoint_error = Some(e),
+                }
+            }
         }
         out.push(st);
     }
     Ok(out)
+}
+
+/// The stage in progress saved in the checkpoint file `ck`, if it was written inside a stage
+/// (None: written between two stages). Reads the file only.
+pub fn checkpoint_stage(ck: &Path) -> Result<Option<StageInProgress>, String> {
+    let sim = Simulation::load_checkpoint(ck)?;
+    Ok(sim.stage.as_ref().map(|p| StageInProgress {
+        target: sim.target,
+        rounds: p.rounds,
+        broken: sim.n_broken.saturating_sub(p.broken_before),
+        n_particles: sim.world.particles.len(),
+        dt: sim.world.dt,
+        wall_s: sim.wall_s,
+    }))
 }
