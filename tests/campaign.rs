@@ -525,6 +525,27 @@ fn campaign_files_pass_the_h5py_checker() {
             println!("{}", text.trim());
             assert!(o.status.success(), "criteria_compare: {text}{}", stderr(&o));
             assert!(text.contains(&format!("self-check ({}", sim.criterion.name())));
+            // One row per snapshot; the breakages between snapshots add up to the run's.
+            let o = Command::new("python3")
+                .arg(concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/scripts/avalanches.py"
+                ))
+                .arg(&h5)
+                .env("HDF5_USE_FILE_LOCKING", "FALSE")
+                .output()
+                .unwrap();
+            let text = stdout(&o);
+            println!("{}", text.trim());
+            assert!(o.status.success(), "avalanches: {text}{}", stderr(&o));
+            let rows: Vec<Vec<&str>> = text
+                .lines()
+                .skip(2)
+                .map(|l| l.split_whitespace().collect())
+                .collect();
+            assert_eq!(rows.len(), snaps.len(), "{text}");
+            let later: u64 = rows.iter().map(|r| r[5].parse::<u64>().unwrap()).sum();
+            assert_eq!(later, last.n_broken, "{text}");
         }
     }
     // Status: every simulation done, with its stress and particle count.
