@@ -294,6 +294,31 @@ fn bad_campaigns_are_rejected_before_anything_is_written() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Every campaign file shipped in campaigns/ passes `validate` (which writes nothing), so an
+/// edit that breaks one is caught here and not hours into a run.
+#[test]
+fn every_shipped_campaign_validates() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 6, "campaign files: {files:?}");
+    for f in &files {
+        let o = run_bin(&["validate", f.to_str().unwrap()], &dir);
+        assert!(
+            o.status.success(),
+            "{}: {}{}",
+            f.display(),
+            stdout(&o),
+            stderr(&o)
+        );
+        assert!(stdout(&o).contains(": OK: campaign"), "{}", stdout(&o));
+    }
+}
+
 /// Parses the plain log of a run: per simulation, the (N, sigma_v in MPa) of each stage line.
 fn log_stages(log: &str) -> BTreeMap<String, Vec<(u64, f64)>> {
     let mut m: BTreeMap<String, Vec<(u64, f64)>> = BTreeMap::new();
