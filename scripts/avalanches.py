@@ -9,6 +9,13 @@ left out) whose characteristic stress is above R (default 0.8) times their own W
 strength, `particles/char_stress / particles/strength`, and the breakages recorded between
 this snapshot and the next (from `series/n_broken`). Breakage in a stress-controlled run
 comes in avalanches: the fraction builds up over quiet stages and drops after an avalanche.
+
+Also per snapshot: the void ratio; how many of its grains are gone from the next snapshot
+(they broke, at least once: the other breakages of the interval are of their fragments); and
+the mean |z component| of those grains' minor principal stress axis, the axis their
+fragments are placed on, from their stress tensor at this snapshot (0.5 for isotropic
+directions, 0 horizontal, 1 vertical; `-` when none broke). The last snapshot has no
+next: `-`.
 """
 
 import argparse
@@ -16,6 +23,18 @@ import sys
 
 import h5py
 import numpy as np
+
+
+def minor_axis_nz(stress):
+    """|z| of the minor principal axis (smallest eigenvalue, compression positive) of each
+    upper-triangle stress row (xx, xy, xz, yy, yz, zz)."""
+    s = stress
+    tensor = np.empty((len(s), 3, 3))
+    tensor[:, 0, 0], tensor[:, 0, 1], tensor[:, 0, 2] = s[:, 0], s[:, 1], s[:, 2]
+    tensor[:, 1, 0], tensor[:, 1, 1], tensor[:, 1, 2] = s[:, 1], s[:, 3], s[:, 4]
+    tensor[:, 2, 0], tensor[:, 2, 1], tensor[:, 2, 2] = s[:, 2], s[:, 4], s[:, 5]
+    _, vectors = np.linalg.eigh(tensor)  # eigenvalues ascending; columns are the axes
+    return np.abs(vectors[:, 2, 0])
 
 
 def main():
@@ -39,7 +58,7 @@ def main():
         done.append(int(broken[at[0]]) if len(at) else 0)
     print(f"{args.file}: criterion {f.attrs['criterion']}, char_stress / strength > {args.threshold}")
     print(f"{'snap':>5} {'sigma_v (MPa)':>13} {'N':>7} {'breakable':>9} {'above (%)':>9} "
-          f"{'broken until next':>17}")
+          f"{'broken until next':>17} {'e':>7} {'grains broken':>13} {'minor |n_z|':>11}")
     for k, name in enumerate(names):
         part = f["snapshots"][name]["particles"]
         strength = part["strength"][:]
@@ -47,9 +66,16 @@ def main():
         ratio = part["char_stress"][:][sel] / strength[sel]
         above = 100.0 * np.mean(ratio > args.threshold) if sel.any() else 0.0
         later = (done[k + 1] if k + 1 < len(names) else int(broken[-1])) - done[k]
-        sv = f["snapshots"][name].attrs["sigma_v"]
-        print(f"{name:>5} {sv / 1e6:13.3f} {len(strength):7d} {sel.sum():9d} "
-              f"{above:9.2f} {later:17d}")
+        snap = f["snapshots"][name]
+        if k + 1 < len(names):
+            nxt = f["snapshots"][names[k + 1]]["particles/id"][:]
+            gone = ~np.isin(part["id"][:], nxt)
+            nz = minor_axis_nz(part["stress"][:][gone]).mean() if gone.any() else None
+            tail = f"{gone.sum():13d} " + (f"{nz:11.3f}" if nz is not None else f"{'-':>11}")
+        else:
+            tail = f"{'-':>13} {'-':>11}"
+        print(f"{name:>5} {snap.attrs['sigma_v'] / 1e6:13.3f} {len(strength):7d} {sel.sum():9d} "
+              f"{above:9.2f} {later:17d} {snap.attrs['void_ratio']:7.4f} {tail}")
     return 0
 
 

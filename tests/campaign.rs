@@ -571,6 +571,12 @@ fn campaign_files_pass_the_h5py_checker() {
             assert_eq!(rows.len(), snaps.len(), "{text}");
             let later: u64 = rows.iter().map(|r| r[5].parse::<u64>().unwrap()).sum();
             assert_eq!(later, last.n_broken, "{text}");
+            // A grain gone from the next snapshot broke at least once in between.
+            for r in &rows[..rows.len() - 1] {
+                let (b, g) = (r[5].parse::<u64>().unwrap(), r[7].parse::<u64>().unwrap());
+                assert!(g <= b && (b == 0) == (g == 0), "{text}");
+            }
+            assert_eq!(rows.last().unwrap()[7], "-", "{text}");
         }
     }
     // Status: every simulation done, with its stress and particle count.
