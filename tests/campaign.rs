@@ -345,6 +345,21 @@ fn log_stages(log: &str) -> BTreeMap<String, Vec<(u64, f64)>> {
     m
 }
 
+/// Runs `scripts/NAME` with python3 on the HDF5 file `h5`, then `args`.
+fn python_script(name: &str, h5: &Path, args: &[&str]) -> Output {
+    Command::new("python3")
+        .arg(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("scripts")
+                .join(name),
+        )
+        .arg(h5)
+        .args(args)
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .output()
+        .unwrap()
+}
+
 fn h5py_available() -> bool {
     Command::new("python3")
         .args(["-c", "import h5py, numpy"])
@@ -525,41 +540,18 @@ fn campaign_files_pass_the_h5py_checker() {
                                    {"particles": last.n_particles}},
                 "consolidated": true
             });
-            let o = Command::new("python3")
-                .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/check_h5.py"))
-                .arg(&h5)
-                .arg("--expect-json")
-                .arg(expect.to_string())
-                .env("HDF5_USE_FILE_LOCKING", "FALSE")
-                .output()
-                .unwrap();
+            let o = python_script("check_h5.py", &h5, &["--expect-json", &expect.to_string()]);
             assert!(o.status.success(), "check_h5: {}{}", stdout(&o), stderr(&o));
             println!("{}", stdout(&o).trim());
             // The four criteria recomputed in Python from the stored stress tensors and
             // contact forces: the run's own one must equal the stored char_stress.
-            let o = Command::new("python3")
-                .arg(concat!(
-                    env!("CARGO_MANIFEST_DIR"),
-                    "/scripts/criteria_compare.py"
-                ))
-                .arg(&h5)
-                .env("HDF5_USE_FILE_LOCKING", "FALSE")
-                .output()
-                .unwrap();
+            let o = python_script("criteria_compare.py", &h5, &[]);
             let text = stdout(&o);
             println!("{}", text.trim());
             assert!(o.status.success(), "criteria_compare: {text}{}", stderr(&o));
             assert!(text.contains(&format!("self-check ({}", sim.criterion.name())));
             // One row per snapshot; the breakages between snapshots add up to the run's.
-            let o = Command::new("python3")
-                .arg(concat!(
-                    env!("CARGO_MANIFEST_DIR"),
-                    "/scripts/avalanches.py"
-                ))
-                .arg(&h5)
-                .env("HDF5_USE_FILE_LOCKING", "FALSE")
-                .output()
-                .unwrap();
+            let o = python_script("avalanches.py", &h5, &[]);
             let text = stdout(&o);
             println!("{}", text.trim());
             assert!(o.status.success(), "avalanches: {text}{}", stderr(&o));
