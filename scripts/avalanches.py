@@ -24,16 +24,13 @@ import sys
 import h5py
 import numpy as np
 
+from criteria_compare import stress_tensors  # same folder
+
 
 def minor_axis_nz(stress):
     """|z| of the minor principal axis (smallest eigenvalue, compression positive) of each
     upper-triangle stress row (xx, xy, xz, yy, yz, zz)."""
-    s = stress
-    tensor = np.empty((len(s), 3, 3))
-    tensor[:, 0, 0], tensor[:, 0, 1], tensor[:, 0, 2] = s[:, 0], s[:, 1], s[:, 2]
-    tensor[:, 1, 0], tensor[:, 1, 1], tensor[:, 1, 2] = s[:, 1], s[:, 3], s[:, 4]
-    tensor[:, 2, 0], tensor[:, 2, 1], tensor[:, 2, 2] = s[:, 2], s[:, 4], s[:, 5]
-    _, vectors = np.linalg.eigh(tensor)  # eigenvalues ascending; columns are the axes
+    _, vectors = np.linalg.eigh(stress_tensors(stress))  # eigenvalues ascending; columns are the axes
     return np.abs(vectors[:, 2, 0])
 
 
@@ -60,13 +57,13 @@ def main():
     print(f"{'snap':>5} {'sigma_v (MPa)':>13} {'N':>7} {'breakable':>9} {'above (%)':>9} "
           f"{'broken until next':>17} {'e':>7} {'grains broken':>13} {'minor |n_z|':>11}")
     for k, name in enumerate(names):
-        part = f["snapshots"][name]["particles"]
+        snap = f["snapshots"][name]
+        part = snap["particles"]
         strength = part["strength"][:]
         sel = np.isfinite(strength) & (part["coordination"][:] > 1)
         ratio = part["char_stress"][:][sel] / strength[sel]
         above = 100.0 * np.mean(ratio > args.threshold) if sel.any() else 0.0
         later = (done[k + 1] if k + 1 < len(names) else int(broken[-1])) - done[k]
-        snap = f["snapshots"][name]
         if k + 1 < len(names):
             nxt = f["snapshots"][names[k + 1]]["particles/id"][:]
             gone = ~np.isin(part["id"][:], nxt)

@@ -43,15 +43,20 @@ def config_value(yaml_text, key):
     return match.group(1)
 
 
-def characteristic_stresses(snap):
-    """The four characteristic stresses (Pa) of every particle of a snapshot group."""
-    part = snap["particles"]
-    s = part["stress"][:]  # upper triangle xx, xy, xz, yy, yz, zz
+def stress_tensors(s):
+    """(n, 3, 3) symmetric tensors from `particles/stress` rows: upper triangle xx, xy, xz,
+    yy, yz, zz (Pa, compression positive)."""
     tensor = np.empty((len(s), 3, 3))
     tensor[:, 0, 0], tensor[:, 0, 1], tensor[:, 0, 2] = s[:, 0], s[:, 1], s[:, 2]
     tensor[:, 1, 0], tensor[:, 1, 1], tensor[:, 1, 2] = s[:, 1], s[:, 3], s[:, 4]
     tensor[:, 2, 0], tensor[:, 2, 1], tensor[:, 2, 2] = s[:, 2], s[:, 4], s[:, 5]
-    ev = np.linalg.eigvalsh(tensor)
+    return tensor
+
+
+def characteristic_stresses(snap):
+    """The four characteristic stresses (Pa) of every particle of a snapshot group."""
+    part = snap["particles"]
+    ev = np.linalg.eigvalsh(stress_tensors(part["stress"][:]))
     q = np.sqrt((ev[:, 0] - ev[:, 1]) ** 2 + (ev[:, 1] - ev[:, 2]) ** 2 + (ev[:, 2] - ev[:, 0]) ** 2) / 3.0
     ids = part["id"][:]
     row = np.full(int(ids.max()) + 1 if len(ids) else 0, -1, dtype=np.int64)
