@@ -78,71 +78,90 @@ fn power_law_gives_slope_half_and_unit_r2() {
     assert!(linear_fit(&[1.0], &[2.0]).is_none());
 }
 
-/// Diameters of a population whose N(>= d) = round(n_top 2^(k D / 3)) at the class diameters
-/// d0 2^(-k/3), k = 0..k_max, each particle jittered by up to +-2 % (within its class).
-fn fractal_population(d0: f64, n_top: f64, dim: f64, k_max: u32) -> Vec<f64> {
-    let mut d = Vec::new();
-    let mut above = 0u64;
-    for k in 0..=k_max {
-        let n_k = (n_top * (k as f64 * dim / 3.0).exp2()).round() as u64;
-        let dk = d0 * (-(k as f64) / 3.0).exp2();
-        for j in 0..(n_k - above) {
-            let jitter = 1.0 + 0.02 * (((j * 7919) % 101) as f64 / 50.0 - 1.0);
-            d.push(dk * jitter);
-        }
-        above = n_k;
+/// Class counts of a crushed sample of fractal dimension `dim` in the shapes real runs give:
+/// a leftover top class of `n_top` unbroken grains (off the line), then n_k = round(c 2^(k D /
+/// 3)) for k = 1..=k_line, then an under-filled fine tail whose counts fall by a factor 3 per
+/// class for `tail` classes. Returns (class diameters in m, counts), coarsest first.
+fn crushed_psd(d0: f64, n_top: u64, c: f64, dim: f64, k_line: u32, tail: u32) -> (Vec<f64>, Vec<u64>) {
+    let dk = |k: u32| d0 * (-(k as f64) / 3.0).exp2();
+    let (mut d, mut n) = (vec![d0], vec![n_top]);
+    for k in 1..=k_line {
+        d.push(dk(k));
+        n.push((c * (k as f64 * dim / 3.0).exp2()).round() as u64);
     }
-    // Interleave the order (the metric must not depend on it).
-    d.reverse();
-    d
+    let mut last = *n.last().unwrap() as f64;
+    for k in k_line + 1..=k_line + tail {
+        last /= 3.0;
+        d.push(dk(k));
+        n.push(last.round() as u64);
+    }
+    (d, n)
 }
 
 #[test]
-fn fractal_population_gives_d_2_5() {
+fn fractal_dimension_is_found_over_the_straight_range_of_a_crushed_psd() {
     let d0 = 2e-3;
-    let d = fractal_population(d0, 20.0, 2.5, 9);
-    let (cd, cn) = size_class_counts(d0, &d);
-    assert_eq!(cd.len(), 10, "classes {cd:?}");
-    assert!(cn.iter().all(|&c| c >= 10), "counts {cn:?}");
-    assert_eq!(cn.iter().sum::<u64>() as usize, d.len());
-    let f = fractal_dimension(&cd, &cn, true).unwrap();
-    println!(
-        "fractal N(>=d): D {:.4} R2 {:.5} classes {} particles {}",
-        f.d,
-        f.r2,
-        f.n_classes,
-        d.len()
-    );
-    assert!((f.d - 2.5).abs() < 0.05, "D {}", f.d);
-    assert_eq!(f.n_classes, 10);
-    // With 10 grains in the top class the second class holds 8 < 10: it is left out of the
-    // fit (its grains still count in N(>= d) of the smaller classes).
-    let d_small = fractal_population(d0, 10.0, 2.5, 9);
-    let (cds, cns) = size_class_counts(d0, &d_small);
-    assert_eq!(cns[1], 8);
-    let fs = fractal_dimension(&cds, &cns, true).unwrap();
-    assert_eq!(fs.n_classes, 9);
-    assert!((fs.d - 2.5).abs() < 0.05, "D {}", fs.d);
-
-    // Per-class counts n_k ~ d^-D give the same D by the class-count method.
-    let mut d2 = Vec::new();
-    for k in 0..8u32 {
-        let n_k = (12.0 * (k as f64 * 2.5 / 3.0).exp2()).round() as usize;
-        d2.extend(std::iter::repeat_n(d0 * (-(k as f64) / 3.0).exp2(), n_k));
+    for dim in [2.0, 2.5, 3.0] {
+        // Leftover top class far above the line, 7 classes on it, 4 under-filled ones.
+        let (d, n) = crushed_psd(d0, 400, 12.0, dim, 7, 4);
+        let f = fractal_dimension(&d, &n).unwrap();
+        println!(
+            "D {dim}: fitted {:.4}, R2 {:.5}, {} classes, {:.3}-{:.3} mm; counts {n:?}",
+            f.d,
+            f.r2,
+            f.n_classes,
+            f.d_min * 1e3,
+            f.d_max * 1e3
+        );
+        assert!((f.d - dim).abs() < 0.05, "D {} for {dim}", f.d);
+        // The range is the line: not the top class, not the tail.
+        assert_eq!(f.n_classes, 7);
+        assert!((f.d_max / (d0 * (-1f64 / 3.0).exp2()) - 1.0).abs() < 1e-12);
+        assert!((f.d_min / (d0 * (-7f64 / 3.0).exp2()) - 1.0).abs() < 1e-12);
+        // Order of the classes does not matter; so a reversed list gives the same fit.
+        let (mut dr, mut nr) = (d.clone(), n.clone());
+        dr.reverse();
+        nr.reverse();
+        assert_eq!(fractal_dimension(&dr, &nr).unwrap(), f);
+        // The same from particle diameters binned into classes.
+        let diameters: Vec<f64> = d
+            .iter()
+            .zip(&n)
+            .flat_map(|(&dk, &c)| std::iter::repeat_n(dk * 1.01, c as usize))
+            .collect();
+        let (cd, cn) = size_class_counts(d0, &diameters);
+        assert!((fractal_dimension(&cd, &cn).unwrap().d - f.d).abs() < 1e-9);
     }
-    let (cd2, cn2) = size_class_counts(d0, &d2);
-    let g = fractal_dimension(&cd2, &cn2, false).unwrap();
-    println!("fractal per class: D {:.4} R2 {:.5}", g.d, g.r2);
-    assert!((g.d - 2.5).abs() < 0.05, "D {}", g.d);
+    // A top class that lies on the line is part of the range.
+    let (mut d, mut n) = crushed_psd(d0, 0, 12.0, 2.5, 7, 3);
+    n[0] = 12;
+    let f = fractal_dimension(&d, &n).unwrap();
+    assert_eq!(f.n_classes, 8);
+    assert!((f.d - 2.5).abs() < 0.05);
+    // An empty class inside the line breaks the run: the longer side is the range.
+    d.remove(3);
+    n.remove(3);
+    let g = fractal_dimension(&d, &n).unwrap();
+    assert_eq!(g.n_classes, 4, "{g:?}");
 
-    // A mono-disperse sample, or two populated classes, has no fractal dimension.
-    assert!(fractal_dimension(&[d0], &[857], true).is_none());
-    assert!(fractal_dimension(&[d0, 0.8 * d0, 0.63 * d0], &[800, 50, 9], true).is_none());
-    // A steeper population gives a larger D (the fit is not fixed at 2.5).
-    let steep = fractal_population(d0, 10.0, 3.2, 6);
-    let (cd3, cn3) = size_class_counts(d0, &steep);
-    let h = fractal_dimension(&cd3, &cn3, true).unwrap();
-    assert!((h.d - 3.2).abs() < 0.05, "D {}", h.d);
+    // A uniform PSD (most particles in a narrow range, the paper's p run): counts of a
+    // Gaussian in the class index, sd 1 class, peak 3000. Its log counts curve over any
+    // three classes (second difference 0.43): no straight range.
+    let d: Vec<f64> = (0..10).map(|k| d0 * (-(k as f64) / 3.0).exp2()).collect();
+    let n: Vec<u64> = (0..10)
+        .map(|k| (3000.0 * (-0.5 * (k as f64 - 5.0).powi(2)).exp()).round() as u64)
+        .collect();
+    let e = fractal_dimension(&d, &n).unwrap_err();
+    println!("uniform PSD {n:?}: {e}");
+    assert!(e.contains("straight"), "{e}");
+    // Mono-disperse, or barely crushed: no D, and the reason says so.
+    let e = fractal_dimension(&[d0], &[857]).unwrap_err();
+    assert!(e.contains("fewer than 3"), "{e}");
+    let e = fractal_dimension(&[d0, 0.8 * d0, 0.63 * d0], &[800, 50, 9]).unwrap_err();
+    assert!(e.contains("fewer than 3"), "{e}");
+    // Classes populated but all still filling (the top class the most populated, counts
+    // falling with size): no range.
+    assert!(fractal_dimension(&d[..4], &[800, 300, 100, 30]).is_err());
 }
 
 #[test]
@@ -200,6 +219,64 @@ fn two_segment_curve_gives_yield_at_the_kink() {
     assert!(yield_point(&sigma, &e_el).is_none());
     let e_line: Vec<f64> = sigma.iter().map(|s| 0.6 * (s / 1e6).powf(-0.5)).collect();
     assert!(yield_point(&sigma, &e_line).is_none());
+}
+
+/// A compression curve with a rounded knee: log10 e follows the elastic line of slope `pre`
+/// and bends over a width `w` (in log10 sigma) into the straight NCL of slope `post`; the
+/// two straight lines meet at (sigma_y, e_y).
+fn rounded_knee(sigma: &[f64], sigma_y: f64, e_y: f64, pre: f64, post: f64, w: f64) -> Vec<f64> {
+    sigma
+        .iter()
+        .map(|&s| {
+            let x = (s / sigma_y).log10();
+            let soft = w * (x / w).exp().ln_1p();
+            10f64.powf(e_y.log10() - pre * x - (post - pre) * soft)
+        })
+        .collect()
+}
+
+#[test]
+fn yield_stress_does_not_move_when_the_curve_goes_on() {
+    // Knee at 5 MPa, 125 kPa stages to 40 MPa, rounded over w (log10 stress).
+    let sy = 5e6;
+    let sigma = stages(320);
+    let truncated = |e: &[f64], factor: f64| {
+        let n = sigma.iter().filter(|&&s| s <= factor * sy * (1.0 + 1e-12)).count();
+        yield_point(&sigma[..n], &e[..n]).unwrap()
+    };
+    for w in [0.03, 0.05, 0.1] {
+        let e = rounded_knee(&sigma, sy, 0.70, 0.02, 0.5, w);
+        let found: Vec<_> = [1.5, 2.0, 4.0, 8.0].map(|f| truncated(&e, f)).to_vec();
+        println!(
+            "knee width {w}: yield to 1.5 / 2 / 4 / 8 x: {:.4} / {:.4} / {:.4} / {:.4} MPa",
+            found[0].sigma_y * 1e-6,
+            found[1].sigma_y * 1e-6,
+            found[2].sigma_y * 1e-6,
+            found[3].sigma_y * 1e-6
+        );
+        // Past twice the yield, further stages leave it exactly where it was.
+        assert!(found[1..].iter().all(|y| y.span_reached && y.sigma_y == found[3].sigma_y));
+        // Within 10 % of the meeting point of the two straight lines up to a knee of 0.05;
+        // a broader knee puts it earlier, inside the knee.
+        if w <= 0.05 {
+            assert!((found[3].sigma_y / sy - 1.0).abs() < 0.10, "{:?}", found[3]);
+        }
+        // Short of twice the yield the curve gives the kink of what it has, flagged.
+        assert!(!found[0].span_reached);
+        if w <= 0.03 {
+            assert!((found[0].sigma_y / found[3].sigma_y - 1.0).abs() < 0.02);
+        }
+    }
+    let e = rounded_knee(&sigma, sy, 0.70, 0.02, 0.5, 0.05);
+    let y8 = truncated(&e, 8.0).sigma_y;
+    // An NCL that bends at high stress (slope rising from 0.5 to 0.8 past 4 sigma_y) does
+    // not move it either.
+    let bent: Vec<f64> = sigma
+        .iter()
+        .zip(&e)
+        .map(|(&s, &v)| if s > 4.0 * sy { v * (s / (4.0 * sy)).powf(-0.3) } else { v })
+        .collect();
+    assert_eq!(yield_point(&sigma, &bent).unwrap().sigma_y, y8);
 }
 
 #[test]
@@ -312,6 +389,8 @@ fn write_synthetic(dir: &Path, criterion: Criterion, seed: u64, sigma_y: f64) ->
         rows.push(SeriesRow {
             sigma_v: s,
             void_ratio: ek,
+            void_ratio_nominal: ek + 0.01,
+            equilibrium: true,
             axial_strain: (0.75 - ek) / 1.75,
             n_particles: cls.len() as u64,
             n_broken: broken,
@@ -426,6 +505,9 @@ fn synthetic_snapshot(
         index,
         sigma_v: last.sigma_v,
         void_ratio: last.void_ratio,
+        void_ratio_nominal: last.void_ratio_nominal,
+        height: 0.02,
+        cylinder_radius: 0.01,
         step: last.steps,
         time: last.time,
         particles,

@@ -291,7 +291,7 @@ fn size_ratio_32_packing_under_mpa_load_is_stable() {
     // 3. Servo (the Simulation's law, gain 0.2, at most 1 m/s) to 2 MPa, friction 0.5, local
     //    damping 0.7, 60 000 steps; checked every 200 steps.
     let target = 2.0e6;
-    let e0 = w.particles.kinetic_energy() + w.elastic_energy();
+    let e0 = w.particles.kinetic_energy_integrated() + w.elastic_energy();
     let mut work = 0.0f64;
     let mut prev: Option<(f64, f64)> = None; // platen force and velocity of the last step
     let (mut ke_peak, mut ke_late, mut worst, mut fine_f, mut loaded, mut speed_max) =
@@ -326,7 +326,7 @@ fn size_ratio_32_packing_under_mpa_load_is_stable() {
             );
             speed_max = speed_max.max(norm(p.velocity[k]));
         }
-        let ke = p.kinetic_energy();
+        let ke = p.kinetic_energy_integrated();
         let el = w.elastic_energy();
         // Energy: the platen is the only source; friction, local damping are sinks.
         energy_margin = energy_margin.min(e0 + work - (ke + el));
@@ -747,7 +747,7 @@ fn hundreds_of_simultaneous_breakages_conserve_mass_and_stay_inside() {
     probe.weibull = sim0.weibull;
     let list = probe.find_breaking();
     let w = &probe.world;
-    let e_before = w.particles.kinetic_energy() + w.elastic_energy();
+    let e_before = w.particles.kinetic_energy_integrated() + w.elastic_energy();
     let cap = probe.config.breakage.release.force_cap_factor;
     let sibling_work: f64 = list
         .iter()
@@ -807,7 +807,7 @@ fn hundreds_of_simultaneous_breakages_conserve_mass_and_stay_inside() {
 
     sim.config.stop.max_particles = 100_000;
     let r2 = sim.run_stage().expect("no failure").clone();
-    let ke = sim.world.particles.kinetic_energy();
+    let ke = sim.world.particles.kinetic_energy_integrated();
     println!(
         "next stage: {} more broke, sigma {:.4e} Pa (target {:.1e}), KE {ke:.3e} J",
         r2.stage_broken, r2.sigma_v, r2.target

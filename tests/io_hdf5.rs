@@ -131,6 +131,9 @@ fn synthetic_snapshot(index: u32, step: u64, n: usize, m: usize) -> Snapshot {
         index,
         sigma_v: 1e5 * f64::from(index + 1),
         void_ratio: 0.8 - 0.01 * f64::from(index),
+        void_ratio_nominal: 0.81 - 0.01 * f64::from(index),
+        height: 0.02 - 1e-4 * f64::from(index),
+        cylinder_radius: 0.01,
         step,
         time: step as f64 * 1e-7,
         particles,
@@ -145,6 +148,8 @@ fn synthetic_row(i: usize) -> SeriesRow {
     SeriesRow {
         sigma_v: 1e5 * (x + 1.0) + 0.123,
         void_ratio: 0.8 - 0.01 * x,
+        void_ratio_nominal: 0.81 - 0.01 * x,
+        equilibrium: i % 5 != 3,
         axial_strain: 0.004 * x,
         n_particles: 857 + 3 * i as u64,
         n_broken: i as u64,

@@ -124,7 +124,7 @@ pub const YIELD_MIN_SLOPE_RATIO: f64 = 2.0;
 pub const YIELD_MIN_SLOPE_JUMP: f64 = 0.05;
 
 /// The yield point of a compression curve: kink of the best continuous two-segment fit of
-/// log10 e against log10 sigma_v.
+/// log10 e against log10 sigma_v over the curve up to twice the kink ([`yield_point`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct YieldFit {
     /// Yield stress sigma_y, Pa (the kink).
@@ -139,6 +139,9 @@ pub struct YieldFit {
     pub rms: f64,
     /// Number of points used.
     pub n: usize,
+    /// Whether the curve reaches [`YIELD_SPAN`] times the yield stress, so that the value no
+    /// longer moves as the curve is extended.
+    pub span_reached: bool,
 }
 
 /// Fits y = a + b1 min(x - xk, 0) + b2 max(x - xk, 0) by least squares for a fixed kink xk;
@@ -184,19 +187,22 @@ fn hinge_fit(x: &[f64], y: &[f64], xk: f64) -> Option<(f64, f64, f64, f64)> {
     Some((sse, a, b1, b2))
 }
 
-/// Yield point of a compression curve (sigma_v in Pa, void ratio e).
+/// How far past the kink the yield fit looks: the two-segment fit is made over the stages up
+/// to `YIELD_SPAN` times the kink it finds.
+pub const YIELD_SPAN: f64 = 2.0;
+
+/// Yield point of a compression curve (sigma_v in Pa, void ratio e): the onset of the normal
+/// compression line on the log e - log sigma_v plot (the paper's yield, "the onset of
+/// significant crushing").
 ///
-/// Method: with x = log10 sigma_v and y = log10 e (points with sigma_v > 0 and e > 0, sorted
-/// by stress), the continuous two-segment line y = y_k + s1 min(x - x_k, 0) + s2 max(x - x_k, 0)
-/// is fitted by least squares for every kink x_k between the third point and the third from
-/// last (so at least [`YIELD_MIN_SIDE`] points lie on each side), over a grid of 2000 kinks
-/// refined by golden-section search; the best kink is the yield: sigma_y = 10^x_k,
-/// e_y = 10^y_k. In the compression law (paper eq. 7) this is the point (sigma_y, e_y) where the
-/// normal compression line starts. The kink may fall between recorded stages.
-///
-/// `None` (no yield) with fewer than [`YIELD_MIN_POINTS`] points, or when the post-yield
-/// slope -s2 is not both [`YIELD_MIN_SLOPE_RATIO`] times and [`YIELD_MIN_SLOPE_JUMP`] more than
-/// the pre-yield slope -s1 (no marked steepening: an elastic curve).
+/// Rule (`docs/analysis.md`): with the points (log10 sigma_v, log10 e) sorted by stress
+/// (sigma_v > 0, e > 0, finite), the two-segment fit of [`kink_fit`] is made over the first t
+/// points, t = [`YIELD_MIN_POINTS`], [`YIELD_MIN_POINTS`] + 1, ...; the yield is its kink at
+/// the first t whose last stress is at least [`YIELD_SPAN`] times that kink. So the yield
+/// uses the curve up to twice itself and nothing beyond: points added past that do not move
+/// it (the fit over the whole curve drifts as the NCL bends). When no t qualifies (the curve
+/// ends before twice its kink), the kink of the whole curve is returned with
+/// `span_reached = false`. The kink may fall between recorded stages.
 pub fn yield_point(sigma_v: &[f64], e: &[f64]) -> Option<YieldFit> {
     let mut pts: Vec<(f64, f64)> = sigma_v
         .iter()
@@ -204,10 +210,35 @@ pub fn yield_point(sigma_v: &[f64], e: &[f64]) -> Option<YieldFit> {
         .filter(|(s, v)| **s > 0.0 && **v > 0.0 && s.is_finite() && v.is_finite())
         .map(|(s, v)| (s.log10(), v.log10()))
         .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let span = YIELD_SPAN.log10();
+    for t in YIELD_MIN_POINTS..=pts.len() {
+        if let Some(f) = kink_fit(&pts[..t]) {
+            if pts[t - 1].0 >= f.sigma_y.log10() + span {
+                return Some(YieldFit {
+                    span_reached: true,
+                    ..f
+                });
+            }
+        }
+    }
+    kink_fit(&pts)
+}
+
+/// The two-segment fit of [`yield_point`] over the points `pts` = (log10 sigma_v, log10 e),
+/// sorted by stress.
+///
+/// Method: the continuous two-segment line y = y_k + s1 min(x - x_k, 0) + s2 max(x - x_k, 0)
+/// is fitted by least squares for every kink x_k between the third point and the third from
+/// last (so at least [`YIELD_MIN_SIDE`] points lie on each side), over a grid of 2000 kinks
+/// refined by golden-section search; the best kink is returned: sigma_y = 10^x_k,
+/// e_y = 10^y_k. `None` with fewer than [`YIELD_MIN_POINTS`] points, or when the post-yield
+/// slope -s2 is not both [`YIELD_MIN_SLOPE_RATIO`] times and [`YIELD_MIN_SLOPE_JUMP`] more than
+/// the pre-yield slope -s1 (no marked steepening: an elastic curve).
+fn kink_fit(pts: &[(f64, f64)]) -> Option<YieldFit> {
     if pts.len() < YIELD_MIN_POINTS {
         return None;
     }
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
     let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
     let n = x.len();
@@ -263,6 +294,7 @@ pub fn yield_point(sigma_v: &[f64], e: &[f64]) -> Option<YieldFit> {
         post_slope: post,
         rms: (s / n as f64).sqrt(),
         n,
+        span_reached: false,
     })
 }
 
@@ -326,30 +358,53 @@ pub fn size_class_counts(d0: f64, diameters: &[f64]) -> (Vec<f64>, Vec<u64>) {
         .unzip()
 }
 
-/// Smallest particle count of a size class used in a fractal fit.
+/// Smallest particle count of a size class in a fractal range.
 pub const FRACTAL_MIN_COUNT: u64 = 10;
-/// Smallest number of size classes of a fractal fit.
+/// Smallest number of adjacent size classes of a fractal range.
 pub const FRACTAL_MIN_CLASSES: usize = 3;
+/// Smallest R^2 of the straight line over a fractal range.
+pub const FRACTAL_MIN_R2: f64 = 0.98;
+/// Largest distance of a class from the line over a fractal range, in log10 of its count
+/// (0.1: a factor 1.26).
+pub const FRACTAL_MAX_RESIDUAL: f64 = 0.1;
 
-/// Fractal dimension of a size distribution.
+/// Fractal dimension of a size distribution over its straight range.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FractalFit {
-    /// D = -slope of log10 N against log10 d, dimensionless.
+    /// D = -slope of log10 n_k against log10 d_k over the range, dimensionless.
     pub d: f64,
-    /// R^2 of that straight line.
+    /// Intercept a of that line, log10 n = a - D log10 d (d in m).
+    pub intercept: f64,
+    /// R^2 of that line.
     pub r2: f64,
-    /// Number of size classes used.
+    /// Number of size classes in the range.
     pub n_classes: usize,
+    /// Diameter of the finest class of the range, m.
+    pub d_min: f64,
+    /// Diameter of the coarsest class of the range, m.
+    pub d_max: f64,
 }
 
 /// Fractal dimension D of a discrete size distribution given as classes (diameter in m, any
-/// order; count).
+/// order; count), with classes a factor 2^(1/3) apart (those of the two-way split; a class
+/// missing from the list holds no particle).
 ///
-/// N is N(>= d), the number of particles in classes of diameter >= d (all classes counted),
-/// when `cumulative`, else the count of the class itself; D = -slope of the least-squares
-/// line of log10 N against log10 d over the classes holding at least [`FRACTAL_MIN_COUNT`]
-/// particles. `None` with fewer than [`FRACTAL_MIN_CLASSES`] such classes.
-pub fn fractal_dimension(diameter: &[f64], count: &[u64], cumulative: bool) -> Option<FractalFit> {
+/// Rule (`docs/analysis.md`): with n_k the count of class k (k = 0 the coarsest listed, k + 1 a
+/// factor 2^(1/3) finer), a fractal population has n_k ~ d_k^(-D), the same power as N(>= d)
+/// (paper, Fig. 5). The fit uses only
+/// - classes no finer than the most populated one: the finer ones are still being filled by
+///   breakage, their counts fall with d;
+/// - runs of at least [`FRACTAL_MIN_CLASSES`] adjacent classes, each holding at least
+///   [`FRACTAL_MIN_COUNT`] particles.
+///
+/// Among those runs, the straight range is the longest whose least-squares line of
+/// log10 n_k against log10 d_k has R^2 >= [`FRACTAL_MIN_R2`] and every class within
+/// [`FRACTAL_MAX_RESIDUAL`] of the line (ties: the larger R^2, then the finer run). The most
+/// populated class is sought below the coarsest class. A coarse
+/// class left over by breakage (the unbroken original grains) lies off the line and so
+/// outside the range. `Err` with the reason when no run qualifies: a mono-disperse or barely
+/// crushed sample, or a uniform one (its counts curve over any three classes).
+pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, String> {
     let mut classes: Vec<(f64, u64)> = diameter
         .iter()
         .zip(count)
@@ -357,22 +412,73 @@ pub fn fractal_dimension(diameter: &[f64], count: &[u64], cumulative: bool) -> O
         .map(|(&d, &c)| (d, c))
         .collect();
     classes.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let (mut x, mut y) = (Vec::new(), Vec::new());
-    let mut above = 0u64;
-    for &(d, c) in &classes {
-        above += c;
-        if c >= FRACTAL_MIN_COUNT {
-            x.push(d.log10());
-            y.push((if cumulative { above } else { c } as f64).log10());
+    let Some(&(d_top, _)) = classes.first() else {
+        return Err("no particles".into());
+    };
+    // Class index from the coarsest listed class. The most populated class below the
+    // coarsest (the coarsest of equals) ends the candidates: the coarsest holds the original
+    // grains, whose count says nothing about how far the fine classes are filled.
+    let index = |d: f64| (3.0 * (d_top / d).log2()).round() as i64;
+    let peak = (1..classes.len()).fold(0, |best, i| {
+        if best == 0 || classes[i].1 > classes[best].1 {
+            i
+        } else {
+            best
+        }
+    });
+    let cand = &classes[..=peak];
+    let populated = classes
+        .iter()
+        .filter(|c| c.1 >= FRACTAL_MIN_COUNT)
+        .count();
+    if populated < FRACTAL_MIN_CLASSES {
+        return Err(format!(
+            "fewer than {FRACTAL_MIN_CLASSES} size classes hold >= {FRACTAL_MIN_COUNT} particles"
+        ));
+    }
+    let mut best: Option<FractalFit> = None;
+    for a in 0..cand.len() {
+        for b in a + FRACTAL_MIN_CLASSES - 1..cand.len() {
+            let run = &cand[a..=b];
+            let adjacent = run
+                .windows(2)
+                .all(|w| index(w[1].0) == index(w[0].0) + 1);
+            if !adjacent || run.iter().any(|c| c.1 < FRACTAL_MIN_COUNT) {
+                continue;
+            }
+            let x: Vec<f64> = run.iter().map(|c| c.0.log10()).collect();
+            let y: Vec<f64> = run.iter().map(|c| (c.1 as f64).log10()).collect();
+            let Some(f) = linear_fit(&x, &y) else {
+                continue;
+            };
+            let max_res = x
+                .iter()
+                .zip(&y)
+                .map(|(xi, yi)| (yi - f.intercept - f.slope * xi).abs())
+                .fold(0.0, f64::max);
+            if f.r2 < FRACTAL_MIN_R2 || max_res > FRACTAL_MAX_RESIDUAL {
+                continue;
+            }
+            let fit = FractalFit {
+                d: -f.slope,
+                intercept: f.intercept,
+                r2: f.r2,
+                n_classes: run.len(),
+                d_min: run[run.len() - 1].0,
+                d_max: run[0].0,
+            };
+            if best.is_none_or(|g| (fit.n_classes, fit.r2) >= (g.n_classes, g.r2)) {
+                best = Some(fit);
+            }
         }
     }
-    if x.len() < FRACTAL_MIN_CLASSES {
-        return None;
-    }
-    linear_fit(&x, &y).map(|f| FractalFit {
-        d: -f.slope,
-        r2: f.r2,
-        n_classes: f.n,
+    best.ok_or_else(|| {
+        format!(
+            "no run of {FRACTAL_MIN_CLASSES} or more adjacent classes (>= {FRACTAL_MIN_COUNT} \
+             particles each, no finer than the most populated class, d = {:.3} mm) is straight \
+             (R^2 >= {FRACTAL_MIN_R2}, residuals <= {FRACTAL_MAX_RESIDUAL} in log10 count)",
+            classes[peak].0 * 1e3
+        )
     })
 }
 

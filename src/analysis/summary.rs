@@ -4,7 +4,7 @@
 
 use super::metrics::{
     compression_law_slope, fractal_dimension, interpolate, mean_std, ncl_fit, proportional_fit,
-    size_class_counts, yield_point,
+    size_class_counts, yield_point, FractalFit,
 };
 use crate::breakage::{Criterion, WeibullStrength};
 use crate::io::{read_header, read_series, read_snapshot, SeriesRow, Snapshot};
@@ -34,10 +34,19 @@ pub struct SnapshotMetrics {
     pub mean_char_stress_normalised: Option<f64>,
     /// Same, over the load-carrying particles only (more than one contact).
     pub mean_char_stress_loaded_normalised: Option<f64>,
-    /// Fractal dimension D from N(>= d) (`None` with too few populated classes).
+    /// Fractal dimension D over the straight range of the size distribution
+    /// ([`crate::analysis::metrics::fractal_dimension`]; `None` when it has none).
     pub fractal_dimension: Option<f64>,
     /// R^2 of that fit.
     pub fractal_r2: Option<f64>,
+    /// Size classes in the straight range.
+    pub fractal_classes: Option<usize>,
+    /// Diameter of the finest class of the range, m.
+    pub fractal_d_min_m: Option<f64>,
+    /// Diameter of the coarsest class of the range, m.
+    pub fractal_d_max_m: Option<f64>,
+    /// Intercept a of the fitted line log10 n = a - D log10 d (d in m, n the class count).
+    pub fractal_intercept: Option<f64>,
 }
 
 /// Metrics of one simulation (one object of the JSON array). `None` = null = undefined.
@@ -61,8 +70,12 @@ pub struct SimulationSummary {
     pub n_stages: usize,
     /// Number of snapshots.
     pub n_snapshots: usize,
-    /// Yield stress sigma_y, Pa: kink of the two-segment fit of log e vs log sigma_v.
+    /// Yield stress sigma_y, Pa: kink of the two-segment fit of log e vs log sigma_v over the
+    /// equilibrium stages up to twice the kink.
     pub yield_stress_pa: Option<f64>,
+    /// Whether the run reaches twice its yield stress, so that `yield_stress_pa` no longer
+    /// moves as it goes on (false: the kink of the whole, shorter, curve).
+    pub yield_stable: Option<bool>,
     /// Void ratio at the kink, e_y.
     pub yield_void_ratio: Option<f64>,
     /// Compression slope before yield, -d log e / d log sigma_v.
@@ -92,14 +105,21 @@ pub struct SimulationSummary {
     pub ncl_points: Option<usize>,
     /// The compression law's slope 1 / (2 b), b = 3/m (volume size effect).
     pub ncl_law_slope: Option<f64>,
-    /// Fractal dimension D at the last snapshot, from N(>= d).
+    /// Fractal dimension D at the last snapshot, over the straight range of its size
+    /// distribution (null when it has none: `fractal_note` says why).
     pub fractal_dimension: Option<f64>,
     /// R^2 of that fit.
     pub fractal_r2: Option<f64>,
     /// Size classes in that fit.
     pub fractal_classes: Option<usize>,
-    /// D at the last snapshot from the count per class (the paper's Fig. 5 plot).
-    pub fractal_dimension_class: Option<f64>,
+    /// Diameter of the finest class of the range, m.
+    pub fractal_d_min_m: Option<f64>,
+    /// Diameter of the coarsest class of the range, m.
+    pub fractal_d_max_m: Option<f64>,
+    /// Intercept a of the fitted line log10 n = a - D log10 d (d in m, n the class count).
+    pub fractal_intercept: Option<f64>,
+    /// Why there is no fractal dimension at the last snapshot (null when there is one).
+    pub fractal_note: Option<String>,
     /// Work per unit solid volume over new surface per unit solid volume, J/m^2:
     /// W/V_s = slope (S - S0)/V_s fitted through the origin (paper eq. 16).
     pub work_surface_slope_j_m2: Option<f64>,
@@ -107,8 +127,13 @@ pub struct SimulationSummary {
     pub work_surface_r2: Option<f64>,
     /// Vertical stress of the last stage, Pa.
     pub final_stress_pa: Option<f64>,
-    /// Void ratio of the last stage.
+    /// Void ratio of the last stage (solid volume net of overlaps).
     pub final_void_ratio: Option<f64>,
+    /// Void ratio of the last stage with the plain sum of sphere volumes (null in files
+    /// written before it was recorded).
+    pub final_void_ratio_nominal: Option<f64>,
+    /// Stages recorded short of equilibrium (left out of the yield and NCL fits).
+    pub n_stages_not_equilibrium: usize,
     /// Particle count at the last stage.
     pub n_particles: Option<u64>,
     /// Particle count of the prepared sample (configuration).
@@ -164,7 +189,7 @@ pub const GROUP_METRICS: [&str; 13] = [
     "ncl_slope",
     "ncl_r2",
     "fractal_dimension",
-    "fractal_dimension_class",
+    "final_void_ratio",
     "work_surface_slope_j_m2",
     "work_surface_r2",
     "final_stress_pa",
@@ -183,7 +208,7 @@ impl SimulationSummary {
             "ncl_slope" => self.ncl_slope,
             "ncl_r2" => self.ncl_r2,
             "fractal_dimension" => self.fractal_dimension,
-            "fractal_dimension_class" => self.fractal_dimension_class,
+            "final_void_ratio" => self.final_void_ratio,
             "work_surface_slope_j_m2" => self.work_surface_slope_j_m2,
             "work_surface_r2" => self.work_surface_r2,
             "final_stress_pa" => self.final_stress_pa,
@@ -332,12 +357,22 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
     if let Some(last) = rows.last() {
         out.final_stress_pa = Some(last.sigma_v);
         out.final_void_ratio = Some(last.void_ratio);
+        out.final_void_ratio_nominal = Some(last.void_ratio_nominal).filter(|v| v.is_finite());
         out.n_particles = Some(last.n_particles);
         out.n_broken = Some(last.n_broken);
         out.wall_s = Some(last.wall_s);
     }
-    let sigma: Vec<f64> = rows.iter().map(|r| r.sigma_v).collect();
-    let e: Vec<f64> = rows.iter().map(|r| r.void_ratio).collect();
+    // The yield and NCL fits use the stages that reached equilibrium only.
+    let eq_rows: Vec<&SeriesRow> = rows.iter().filter(|r| r.equilibrium).collect();
+    out.n_stages_not_equilibrium = rows.len() - eq_rows.len();
+    if out.n_stages_not_equilibrium > 0 {
+        out.notes.push(format!(
+            "{} stage(s) recorded short of equilibrium, left out of the yield and NCL fits",
+            out.n_stages_not_equilibrium
+        ));
+    }
+    let sigma: Vec<f64> = eq_rows.iter().map(|r| r.sigma_v).collect();
+    let e: Vec<f64> = eq_rows.iter().map(|r| r.void_ratio).collect();
 
     // Yield and the normal compression line beyond it.
     let broken = out.n_broken.unwrap_or(0);
@@ -359,9 +394,10 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
     };
     if let Some(y) = yield_fit {
         out.yield_stress_pa = Some(y.sigma_y);
+        out.yield_stable = Some(y.span_reached);
         out.yield_void_ratio = Some(y.e_y);
         out.yield_pre_slope = Some(y.pre_slope);
-        let z: Vec<f64> = rows.iter().map(|r| r.mean_coordination).collect();
+        let z: Vec<f64> = eq_rows.iter().map(|r| r.mean_coordination).collect();
         out.yield_mean_coordination = interpolate(&sigma, &z, y.sigma_y);
         if let Some(f) = ncl_fit(&sigma, &e, y.sigma_y) {
             out.ncl_slope = Some(f.slope);
@@ -401,7 +437,7 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
             }
         };
         let (cd, cn) = classes(&snap, d0);
-        let fit = fractal_dimension(&cd, &cn, true);
+        let fit = fractal_dimension(&cd, &cn).ok();
         let (all, loaded) = mean_char_stress(&snap);
         out.snapshots.push(SnapshotMetrics {
             index,
@@ -412,19 +448,20 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
             mean_char_stress_loaded_normalised: norm(loaded),
             fractal_dimension: fit.map(|f| f.d),
             fractal_r2: fit.map(|f| f.r2),
+            fractal_classes: fit.map(|f| f.n_classes),
+            fractal_d_min_m: fit.map(|f| f.d_min),
+            fractal_d_max_m: fit.map(|f| f.d_max),
+            fractal_intercept: fit.map(|f| f.intercept),
         });
         last_classes = Some((cd, cn));
     }
     if let Some((cd, cn)) = last_classes {
-        let fit = fractal_dimension(&cd, &cn, true);
-        out.fractal_dimension = fit.map(|f| f.d);
-        out.fractal_r2 = fit.map(|f| f.r2);
-        out.fractal_classes = fit.map(|f| f.n_classes);
-        out.fractal_dimension_class = fractal_dimension(&cd, &cn, false).map(|f| f.d);
-        if fit.is_none() {
-            out.notes.push(
-                "no fractal dimension: fewer than 3 size classes with >= 10 particles".into(),
-            );
+        match fractal_dimension(&cd, &cn) {
+            Ok(f) => set_fractal(out, &f),
+            Err(why) => {
+                out.notes.push(format!("no fractal dimension: {why}"));
+                out.fractal_note = Some(why);
+            }
         }
     }
     if let Some(sy) = out.yield_stress_pa {
@@ -449,6 +486,16 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The last snapshot's fractal fit into the summary.
+fn set_fractal(out: &mut SimulationSummary, f: &FractalFit) {
+    out.fractal_dimension = Some(f.d);
+    out.fractal_r2 = Some(f.r2);
+    out.fractal_classes = Some(f.n_classes);
+    out.fractal_d_min_m = Some(f.d_min);
+    out.fractal_d_max_m = Some(f.d_max);
+    out.fractal_intercept = Some(f.intercept);
 }
 
 /// The `*.h5` files of a folder (not its subfolders, not hidden files), sorted by name.

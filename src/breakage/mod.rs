@@ -26,5 +26,7 @@ pub use fragment::{
     fragment_particles, fragment_radius, sibling_overlap, split_in_two, BreakageLimits,
     ParentGrain, FRAGMENT_RATIO, SIBLING_OVERLAP_RATIO,
 };
-pub use stress::{max_normal_force, principal_stresses, stress_from_contacts, Principal};
+pub use stress::{
+    max_normal_force, principal_stresses, stress_from_contacts, Principal, StressSum,
+};
 pub use weibull::{strength_uniform, SizeEffect, WeibullStrength, PAPER_MODULUS};

@@ -17,28 +17,52 @@ use nalgebra::{Matrix3, SymmetricEigen};
 ///   at that point (N). Contacts are summed in the order given, so the result is deterministic.
 ///
 /// A sphere squeezed by a diametric pair F (forces pointing to the centre) gets
-/// sigma1 = F d / V = (6/pi) F / d^2 along the load axis.
+/// sigma1 = F d / V = (6/pi) F / d^2 along the load axis. The run computes the same sum with
+/// [`StressSum`] from the contact arms ([`crate::pipeline::World::particle_loads`]).
 pub fn stress_from_contacts(center: Vec3, radius: f64, contacts: &[(Vec3, Vec3)]) -> [f64; 6] {
-    let mut s = [[0.0f64; 3]; 3];
+    let mut s = StressSum::default();
     for &(xc, f) in contacts {
-        let b = sub(xc, center);
+        s.add(sub(xc, center), f);
+    }
+    s.tensor(radius)
+}
+
+/// The sum of [`stress_from_contacts`], contact by contact: sum_c b_c (x) F^c over the arms
+/// b_c = x_c - x_p (m) and forces F^c (N), turned into the symmetrised average stress (Pa)
+/// by [`StressSum::tensor`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StressSum {
+    s: [[f64; 3]; 3],
+}
+
+impl StressSum {
+    /// Adds a contact of arm `b` (m, from the centre to the contact point) and force `f` on
+    /// the particle (N).
+    #[inline]
+    pub fn add(&mut self, b: Vec3, f: Vec3) {
         for a in 0..3 {
             for c in 0..3 {
-                s[a][c] += b[a] * f[c];
+                self.s[a][c] += b[a] * f[c];
             }
         }
     }
-    let v = 4.0 / 3.0 * std::f64::consts::PI * radius * radius * radius;
-    let q = -1.0 / v;
-    let sym = |a: usize, b: usize| 0.5 * q * (s[a][b] + s[b][a]);
-    [
-        sym(0, 0),
-        sym(0, 1),
-        sym(0, 2),
-        sym(1, 1),
-        sym(1, 2),
-        sym(2, 2),
-    ]
+
+    /// The average stress tensor of a sphere of radius `radius` (m) with the contacts added,
+    /// upper triangle `[xx, xy, xz, yy, yz, zz]`, Pa, compression positive.
+    pub fn tensor(&self, radius: f64) -> [f64; 6] {
+        let v = 4.0 / 3.0 * std::f64::consts::PI * radius * radius * radius;
+        let q = -1.0 / v;
+        let s = &self.s;
+        let sym = |a: usize, b: usize| 0.5 * q * (s[a][b] + s[b][a]);
+        [
+            sym(0, 0),
+            sym(0, 1),
+            sym(0, 2),
+            sym(1, 1),
+            sym(1, 2),
+            sym(2, 2),
+        ]
+    }
 }
 
 /// Largest compressive normal contact force among `contacts`, N:

@@ -232,6 +232,20 @@ impl ParticleSet {
             .sum()
     }
 
+    /// Kinetic energy of the integrated dynamics, J: with the masses and moments of inertia
+    /// the integration uses (1 / `inv_mass`, 1 / `inv_inertia`: density scaling included),
+    /// the energy that the integrated equations of motion conserve or dissipate. With
+    /// density scaling s it is s times [`ParticleSet::kinetic_energy`].
+    pub fn kinetic_energy_integrated(&self) -> f64 {
+        let mut e = 0.0;
+        for k in 0..self.len() {
+            let v2 = crate::math::norm2(self.velocity[k]);
+            let w2 = crate::math::norm2(self.omega[k]);
+            e += 0.5 * v2 / self.inv_mass[k] + 0.5 * w2 / self.inv_inertia[k];
+        }
+        e
+    }
+
     /// Translational plus rotational kinetic energy with true masses, J.
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;

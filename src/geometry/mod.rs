@@ -6,9 +6,11 @@
 //! - [`broad_phase`]: a hierarchical grid that builds a Verlet neighbour list whose cost per
 //!   particle does not grow with the size ratio.
 //! - [`pairs`]: the listed sphere–sphere pairs, sorted, with per-pair tangential history.
+//! - [`volume`]: lens and cap volumes of overlapping spheres, the solid volume net of them.
 
 pub mod broad_phase;
 pub mod pairs;
+pub mod volume;
 pub mod walls;
 
 pub use broad_phase::HierarchicalGrid;

@@ -81,6 +81,15 @@ fn get_str(loc: &Location, name: &str) -> hdf5::Result<String> {
     Ok(v.as_str().to_owned())
 }
 
+/// Reads a scalar f64 attribute added to the layout later: NaN when absent (older files).
+fn get_num_or_nan(loc: &Location, name: &str) -> hdf5::Result<f64> {
+    if loc.attr_names()?.iter().any(|a| a == name) {
+        get_num(loc, name)
+    } else {
+        Ok(f64::NAN)
+    }
+}
+
 /// Reads a scalar numeric attribute (converted to `T`).
 fn get_num<T: H5Type>(loc: &Location, name: &str) -> hdf5::Result<T> {
     loc.attr(name)?.read_scalar()
@@ -238,6 +247,9 @@ fn write_series(file: &File, rows: &[SeriesRow]) -> hdf5::Result<()> {
     let icol = |f: fn(&SeriesRow) -> u64| rows.iter().map(f).collect::<Vec<u64>>();
     put_1d(&g, "sigma_v", &col(|r| r.sigma_v), "Pa")?;
     put_1d(&g, "void_ratio", &col(|r| r.void_ratio), "1")?;
+    put_1d(&g, "void_ratio_nominal", &col(|r| r.void_ratio_nominal), "1")?;
+    let eq: Vec<u8> = rows.iter().map(|r| u8::from(r.equilibrium)).collect();
+    put_1d(&g, "equilibrium", &eq, "1")?;
     put_1d(&g, "axial_strain", &col(|r| r.axial_strain), "1")?;
     put_1d(&g, "n_particles", &icol(|r| r.n_particles), "1")?;
     put_1d(&g, "n_broken", &icol(|r| r.n_broken), "1")?;
@@ -274,6 +286,21 @@ fn read_series_group(file: &File) -> hdf5::Result<Vec<SeriesRow>> {
         Ok(v)
     };
     let (void_ratio, axial_strain) = (f("void_ratio")?, f("axial_strain")?);
+    // Columns added later: absent from older files.
+    let void_ratio_nominal = if g.link_exists("void_ratio_nominal") {
+        f("void_ratio_nominal")?
+    } else {
+        vec![f64::NAN; n]
+    };
+    let equilibrium: Vec<bool> = if g.link_exists("equilibrium") {
+        let v: Vec<u8> = get_1d(&g, "equilibrium")?;
+        if v.len() != n {
+            return Err(format!("series/equilibrium: {} rows, sigma_v has {n}", v.len()).into());
+        }
+        v.iter().map(|&b| b != 0).collect()
+    } else {
+        vec![true; n]
+    };
     let (n_particles, n_broken) = (u("n_particles")?, u("n_broken")?);
     let mean_coordination = f("mean_coordination")?;
     let work = f("work_per_solid_volume")?;
@@ -283,6 +310,8 @@ fn read_series_group(file: &File) -> hdf5::Result<Vec<SeriesRow>> {
         .map(|i| SeriesRow {
             sigma_v: sigma_v[i],
             void_ratio: void_ratio[i],
+            void_ratio_nominal: void_ratio_nominal[i],
+            equilibrium: equilibrium[i],
             axial_strain: axial_strain[i],
             n_particles: n_particles[i],
             n_broken: n_broken[i],
@@ -355,6 +384,9 @@ fn write_snapshot_group(g: &Group, s: &Snapshot) -> hdf5::Result<()> {
     put_num(g, "index", s.index)?;
     put_num(g, "sigma_v", s.sigma_v)?;
     put_num(g, "void_ratio", s.void_ratio)?;
+    put_num(g, "void_ratio_nominal", s.void_ratio_nominal)?;
+    put_num(g, "height", s.height)?;
+    put_num(g, "cylinder_radius", s.cylinder_radius)?;
     put_num(g, "step", s.step)?;
     put_num(g, "time", s.time)?;
 
@@ -423,6 +455,9 @@ fn read_snapshot_group(g: &Group) -> hdf5::Result<Snapshot> {
         index: get_num(g, "index")?,
         sigma_v: get_num(g, "sigma_v")?,
         void_ratio: get_num(g, "void_ratio")?,
+        void_ratio_nominal: get_num_or_nan(g, "void_ratio_nominal")?,
+        height: get_num_or_nan(g, "height")?,
+        cylinder_radius: get_num_or_nan(g, "cylinder_radius")?,
         step: get_num(g, "step")?,
         time: get_num(g, "time")?,
         particles,

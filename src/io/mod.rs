@@ -137,12 +137,20 @@ impl fmt::Display for Status {
 }
 
 /// One recorded stage of the compression (one row of `/series`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SeriesRow {
     /// Vertical (axial) stress sigma_v on the top platen, Pa, compression positive.
     pub sigma_v: f64,
-    /// Void ratio e = V_voids / V_solids, dimensionless.
+    /// Void ratio e = V_voids / V_solids, dimensionless, with V_solids net of the overlaps
+    /// of spheres with each other and with the walls.
     pub void_ratio: f64,
+    /// Void ratio with V_solids the plain sum of the sphere volumes (overlaps counted
+    /// twice); NaN in files written before it was recorded.
+    pub void_ratio_nominal: f64,
+    /// Whether the stage ended at equilibrium with no breakage left (false: a wall-clock,
+    /// particle-count, time-step or equilibrium-step limit ended it first); true in files
+    /// written before it was recorded.
+    pub equilibrium: bool,
     /// Axial strain eps_a = (H0 - H) / H0, dimensionless, compression positive.
     pub axial_strain: f64,
     /// Number of particles.
@@ -161,6 +169,27 @@ pub struct SeriesRow {
     pub steps: u64,
     /// Wall-clock time since the start of the run, s.
     pub wall_s: f64,
+}
+
+impl Default for SeriesRow {
+    /// Zeros, with `equilibrium` true and `void_ratio_nominal` NaN (not recorded).
+    fn default() -> Self {
+        Self {
+            sigma_v: 0.0,
+            void_ratio: 0.0,
+            void_ratio_nominal: f64::NAN,
+            equilibrium: true,
+            axial_strain: 0.0,
+            n_particles: 0,
+            n_broken: 0,
+            mean_coordination: 0.0,
+            work_per_solid_volume: 0.0,
+            surface_area: 0.0,
+            time: 0.0,
+            steps: 0,
+            wall_s: 0.0,
+        }
+    }
 }
 
 /// State of every particle at a snapshot (group `particles/`), arrays of length N.
@@ -264,8 +293,14 @@ pub struct Snapshot {
     pub index: u32,
     /// Vertical stress at the snapshot, Pa.
     pub sigma_v: f64,
-    /// Void ratio at the snapshot, dimensionless.
+    /// Void ratio at the snapshot (solid volume net of overlaps), dimensionless.
     pub void_ratio: f64,
+    /// Void ratio with the plain sum of sphere volumes; NaN in older files.
+    pub void_ratio_nominal: f64,
+    /// Height of the sample, the gap between the platens, m; NaN in older files.
+    pub height: f64,
+    /// Inner radius of the cylinder, m; NaN in older files.
+    pub cylinder_radius: f64,
     /// Time step number at the snapshot.
     pub step: u64,
     /// Simulated time at the snapshot, s.

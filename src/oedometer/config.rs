@@ -161,10 +161,17 @@ impl Default for LoadingConfig {
 #[serde(rename_all = "snake_case")]
 pub enum ReleaseMode {
     /// The siblings' contact acts on overlap minus a ramped allowance, with the force capped
-    /// (see [`crate::pipeline::world::SiblingRelease`]).
+    /// (see [`crate::pipeline::world::SiblingRelease`]). Not the paper's model: it bounds the
+    /// force the fragments exert, so that they never push harder than their parent was
+    /// loaded.
     Ramp,
-    /// No treatment: the full Hertz force of the overlap acts at once (unstable for large
-    /// grains; for studying the release only).
+    /// The paper's model: the full Hertz force of the overlap acts at once, the fragments
+    /// move apart during the separation steps, and the time step is bounded by the stiffest
+    /// contact (`World::contact_critical_step` x `numerics.dt_safety`), which deep sibling
+    /// overlaps make about 0.56 times the Rayleigh step of the fragment.
+    Paper,
+    /// The full Hertz force of the overlap, with the Rayleigh step only (no bound for the
+    /// deep overlaps; for studying the release only).
     None,
 }
 

@@ -16,6 +16,7 @@ use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain
 use crate::breakage::inherit::inherited_overlaps;
 use crate::breakage::{principal_stresses, WeibullStrength};
 use crate::dynamics::particles::NewParticle;
+use crate::geometry::volume::{solid_volume, SolidVolume};
 use crate::pipeline::world::SiblingRelease;
 use crate::pipeline::{StepError, World, WorldState};
 use rayon::prelude::*;
@@ -60,8 +61,14 @@ pub struct StageRecord {
     pub target: f64,
     /// Measured vertical stress on the top platen, Pa.
     pub sigma_v: f64,
-    /// Void ratio.
+    /// Void ratio, solid volume net of overlaps ([`Simulation::void_ratio`]).
     pub void_ratio: f64,
+    /// Void ratio with the plain sum of sphere volumes ([`Simulation::void_ratio_nominal`]).
+    pub void_ratio_nominal: f64,
+    /// Whether the stage ended at an equilibrium with no breakage left (false: stopped by
+    /// the wall-clock budget, the particle or time-step limit, or at
+    /// `loading.max_equilibrium_steps`).
+    pub equilibrium: bool,
     /// Axial strain since the start of loading, (h0 - h) / h0.
     pub axial_strain: f64,
     /// Number of particles.
@@ -84,12 +91,27 @@ pub struct StageRecord {
     pub wall_s: f64,
     /// Time step at the end of the stage, s.
     pub dt: f64,
-    /// Largest kinetic energy during the separation phases of this stage, J.
+    /// Largest kinetic energy during the separation phases of this stage, J, of the
+    /// integrated dynamics (density scaling included:
+    /// [`crate::dynamics::ParticleSet::kinetic_energy_integrated`]).
     pub release_ke_peak: f64,
-    /// Kinetic energy just before the breakages of this stage, J (largest over its checks).
+    /// Kinetic energy of the integrated dynamics just before the breakages of this stage, J
+    /// (largest over its checks).
     pub release_ke_before: f64,
     /// Equilibrium searches of this stage that hit `loading.max_equilibrium_steps`.
     pub equilibrium_timeouts: u64,
+}
+
+/// How a search for equilibrium ([`Simulation::equilibrate`]) ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Equilibrium {
+    /// Platen stress within `loading.stress_tolerance` of the target and unbalanced-force
+    /// ratio within `loading.unbalanced_force_tolerance`.
+    Reached,
+    /// `loading.max_equilibrium_steps` were spent first.
+    StepLimit,
+    /// The wall-clock budget (`stop.wall_clock_s`) ran out first.
+    Deadline,
 }
 
 /// The state of a loading stage between two of its breakage checks: the target is already
@@ -165,43 +187,11 @@ pub struct Checkpoint {
     pub stage: Option<StageProgress>,
 }
 
-/// The checkpoint layout written before mid-stage checkpoints existed (no `stage`, no
-/// header), still read so that older runs resume.
-#[derive(Deserialize)]
-#[cfg_attr(test, derive(Serialize))]
-struct CheckpointV1 {
-    config: SceneConfig,
-    world: WorldState,
-    target: f64,
-    n_broken: u64,
-    work: f64,
-    h0: f64,
-    series: Vec<StageRecord>,
-    stop: Option<StopReason>,
-    wall_s: f64,
-    prep: PrepReport,
-}
-
-impl From<CheckpointV1> for Checkpoint {
-    fn from(c: CheckpointV1) -> Self {
-        Checkpoint {
-            config: c.config,
-            world: c.world,
-            target: c.target,
-            n_broken: c.n_broken,
-            work: c.work,
-            h0: c.h0,
-            series: c.series,
-            stop: c.stop,
-            wall_s: c.wall_s,
-            prep: c.prep,
-            stage: None,
-        }
-    }
-}
-
-/// First bytes of a checkpoint file of the current layout (version 2).
-const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT02";
+/// First bytes of a checkpoint file of the current layout (version 3: stage records with
+/// the net and nominal void ratios and the equilibrium flag).
+const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT03";
+/// First bytes of the layout before it (version 2), no longer read.
+const CHECKPOINT_MAGIC_V2: &[u8; 8] = b"DBCKPT02";
 
 /// The strength distribution of a scene's criterion (None when breakage is off).
 fn strength_distribution(cfg: &SceneConfig) -> Result<Option<WeibullStrength>, String> {
@@ -293,24 +283,33 @@ impl Simulation {
     }
 
     /// Writes the checkpoint to `path` atomically (temporary file, fsync, rename): the
-    /// 8-byte header `DBCKPT02`, then the bincode encoding of [`Checkpoint`].
+    /// 8-byte header `DBCKPT03`, then the bincode encoding of [`Checkpoint`].
     pub fn save_checkpoint(&self, path: &std::path::Path) -> Result<(), String> {
         let mut bytes = CHECKPOINT_MAGIC.to_vec();
         bincode::serialize_into(&mut bytes, &self.checkpoint()).map_err(|e| e.to_string())?;
         crate::io_util::write_atomic(path, &bytes)
     }
 
-    /// Reads a checkpoint written by [`Simulation::save_checkpoint`] (or by a version
-    /// before mid-stage checkpoints: no header, no stage in progress).
+    /// Reads a checkpoint written by [`Simulation::save_checkpoint`]. A checkpoint of an
+    /// earlier layout is refused with a message that says so: its stages hold the void
+    /// ratio of another definition, and a run continued from it would mix the two.
     pub fn load_checkpoint(path: &std::path::Path) -> Result<Self, String> {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let err = |e: bincode::Error| format!("{}: {e}", path.display());
-        let c: Checkpoint = match bytes.strip_prefix(CHECKPOINT_MAGIC.as_slice()) {
-            Some(body) => bincode::deserialize(body).map_err(err)?,
-            None => bincode::deserialize::<CheckpointV1>(&bytes)
-                .map_err(err)?
-                .into(),
+        let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC.as_slice()) else {
+            let version = if bytes.starts_with(CHECKPOINT_MAGIC_V2) {
+                "layout 2"
+            } else {
+                "an unknown layout (or layout 1, without a header)"
+            };
+            return Err(format!(
+                "{}: checkpoint of {version}, written by an earlier dembreak whose void ratio \
+                 counted sphere overlaps twice; finish that run with the binary that wrote it, \
+                 or start it again",
+                path.display()
+            ));
         };
+        let c: Checkpoint =
+            bincode::deserialize(body).map_err(|e| format!("{}: {e}", path.display()))?;
         Self::from_checkpoint(c)
     }
 
@@ -325,10 +324,33 @@ impl Simulation {
         self.world.walls[WALL_TOP].force[2] / area(&self.config)
     }
 
-    /// Current void ratio.
+    /// The solid volume of the current state, nominal and net of the overlaps
+    /// ([`crate::geometry::volume::solid_volume`] over the listed pairs, which hold every
+    /// touching pair).
+    pub fn solid_volume(&self) -> SolidVolume {
+        let w = &self.world;
+        let p = &w.particles;
+        let pairs = (0..w.pairs.keys.len()).map(|k| (w.pairs.i(k), w.pairs.j(k)));
+        solid_volume(&p.position, &p.radius, pairs, &w.walls)
+    }
+
+    /// Current void ratio e = (V - V_s) / V_s, V the volume between the platens and V_s the
+    /// solid volume net of the overlaps of spheres with each other and with the walls
+    /// (`docs/physics.md`, "Void ratio").
     pub fn void_ratio(&self) -> f64 {
-        let vs = self.world.particles.solid_volume();
-        (area(&self.config) * platen_gap(&self.world) - vs) / vs
+        let vs = self.solid_volume().net();
+        (self.cell_volume() - vs) / vs
+    }
+
+    /// Void ratio with V_s the plain sum of the sphere volumes (every overlap counted twice).
+    pub fn void_ratio_nominal(&self) -> f64 {
+        let vs = self.solid_volume().nominal;
+        (self.cell_volume() - vs) / vs
+    }
+
+    /// Volume between the platens inside the cylinder, m3.
+    pub fn cell_volume(&self) -> f64 {
+        area(&self.config) * platen_gap(&self.world)
     }
 
     /// True once a stop condition was met.
@@ -336,8 +358,20 @@ impl Simulation {
         self.stop.is_some()
     }
 
-    /// Runs `n` steps with the servo driving the top platen towards the target.
+    /// With the paper's release (`breakage.release.mode: paper`), bounds the time step by
+    /// the stiffest contact: dt = min(automatic step, dt_safety x
+    /// [`World::contact_critical_step`]). Other modes keep the automatic step.
+    fn bound_time_step(&mut self) {
+        if self.config.breakage.release.mode == ReleaseMode::Paper {
+            let contact = self.config.numerics.dt_safety * self.world.contact_critical_step();
+            self.world.dt = self.world.automatic_time_step().min(contact);
+        }
+    }
+
+    /// Runs `n` steps with the servo driving the top platen towards the target (the time
+    /// step bounded first, see [`Simulation::bound_time_step`]).
     pub fn servo_steps(&mut self, n: u64) -> Result<(), StepError> {
+        self.bound_time_step();
         let target = self.target;
         let a = area(&self.config);
         let gain = self.config.loading.servo_gain;
@@ -355,8 +389,9 @@ impl Simulation {
         })
     }
 
-    /// Runs the servo until equilibrium (or the step limit); returns true on a timeout.
-    pub fn equilibrate(&mut self, deadline: Option<Instant>) -> Result<bool, StepError> {
+    /// Runs the servo until equilibrium, the step limit `loading.max_equilibrium_steps` or the
+    /// wall-clock `deadline`, and says which ended it.
+    pub fn equilibrate(&mut self, deadline: Option<Instant>) -> Result<Equilibrium, StepError> {
         let l = self.config.loading.clone();
         let mut steps = 0u64;
         loop {
@@ -367,15 +402,13 @@ impl Simulation {
             if (sigma - self.target).abs() <= l.stress_tolerance * self.target
                 && ufr <= l.unbalanced_force_tolerance
             {
-                return Ok(false);
+                return Ok(Equilibrium::Reached);
             }
             if steps >= l.max_equilibrium_steps {
-                return Ok(true);
+                return Ok(Equilibrium::StepLimit);
             }
-            if let Some(d) = deadline {
-                if Instant::now() > d {
-                    return Ok(false);
-                }
+            if deadline.is_some_and(|d| Instant::now() > d) {
+                return Ok(Equilibrium::Deadline);
             }
         }
     }
@@ -572,15 +605,23 @@ impl Simulation {
                 }
             }
         };
+        // Whether the stage ends at an equilibrium with no breakage left; false when a limit
+        // ends it first (mid-cascade or short of equilibrium).
+        let mut equilibrium = false;
         loop {
-            if self.equilibrate(deadline)? {
+            let eq = self.equilibrate(deadline)?;
+            if eq == Equilibrium::StepLimit {
                 prog.timeouts += 1;
+            }
+            if eq == Equilibrium::Deadline {
+                break;
             }
             let broken = self.find_breaking();
             if broken.is_empty() {
+                equilibrium = eq == Equilibrium::Reached;
                 break;
             }
-            prog.ke_before = prog.ke_before.max(self.world.particles.kinetic_energy());
+            prog.ke_before = prog.ke_before.max(self.world.particles.kinetic_energy_integrated());
             self.break_particles(&broken);
             let sep = self.config.breakage.separation_steps;
             let mut done = 0;
@@ -588,7 +629,7 @@ impl Simulation {
                 let n = 100.min(sep - done);
                 self.servo_steps(n)?;
                 done += n;
-                prog.ke_peak = prog.ke_peak.max(self.world.particles.kinetic_energy());
+                prog.ke_peak = prog.ke_peak.max(self.world.particles.kinetic_energy_integrated());
             }
             prog.rounds += 1;
             // The particle-count and time-step limits end the stage at once (recorded
@@ -608,6 +649,7 @@ impl Simulation {
         }
         let sigma = self.sigma_v();
         let e = self.void_ratio();
+        let e_nominal = self.void_ratio_nominal();
         self.work += 0.5 * (sigma + s_prev) * (e_prev - e).abs();
         let gap = platen_gap(&self.world);
         let p = &self.world.particles;
@@ -615,6 +657,8 @@ impl Simulation {
             target: self.target,
             sigma_v: sigma,
             void_ratio: e,
+            void_ratio_nominal: e_nominal,
+            equilibrium,
             axial_strain: (self.h0 - gap) / self.h0,
             n_particles: p.len() as u64,
             n_broken: self.n_broken,
@@ -657,7 +701,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn checkpoints_of_both_layouts_are_read_back_exactly() {
+    fn checkpoints_are_read_back_exactly_and_older_layouts_are_refused() {
         let mut c = SceneConfig::default();
         c.sample.n_particles = 150;
         c.sample.cylinder_diameter = 0.012;
@@ -676,28 +720,17 @@ mod tests {
         let path = dir.join("a.ckpt");
         // Current layout, with a stage in progress.
         sim.save_checkpoint(&path).unwrap();
-        assert_eq!(&std::fs::read(&path).unwrap()[..8], CHECKPOINT_MAGIC);
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[..8], CHECKPOINT_MAGIC);
         let back = Simulation::load_checkpoint(&path).unwrap();
         assert_eq!(back.checkpoint(), sim.checkpoint());
-        // The first layout: no header, no stage in progress.
-        let ck = sim.checkpoint();
-        let v1 = CheckpointV1 {
-            config: ck.config.clone(),
-            world: ck.world.clone(),
-            target: ck.target,
-            n_broken: ck.n_broken,
-            work: ck.work,
-            h0: ck.h0,
-            series: ck.series.clone(),
-            stop: ck.stop.clone(),
-            wall_s: ck.wall_s,
-            prep: ck.prep.clone(),
-        };
-        std::fs::write(&path, bincode::serialize(&v1).unwrap()).unwrap();
-        let old = Simulation::load_checkpoint(&path).unwrap();
-        assert_eq!(old.checkpoint(), Checkpoint { stage: None, ..ck });
+        // The layout before: refused with a message that names the file and the layout.
+        let mut old = CHECKPOINT_MAGIC_V2.to_vec();
+        old.extend_from_slice(&bytes[8..]);
+        std::fs::write(&path, &old).unwrap();
+        let e = Simulation::load_checkpoint(&path).unwrap_err();
+        assert!(e.contains("a.ckpt") && e.contains("layout 2"), "{e}");
         // A truncated file is an error that names it.
-        let bytes = std::fs::read(&path).unwrap();
         std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
         let e = Simulation::load_checkpoint(&path).unwrap_err();
         assert!(e.contains("a.ckpt"), "{e}");

@@ -6,6 +6,7 @@
 //! forces of the last force evaluation), so a snapshot taken right after
 //! [`Simulation::run_stage`] describes the equilibrium of that stage.
 
+use super::sample::platen_gap;
 use super::simulation::{Simulation, StageRecord};
 use crate::breakage::principal_stresses;
 use crate::io::{
@@ -20,6 +21,8 @@ pub fn series_row(r: &StageRecord) -> SeriesRow {
     SeriesRow {
         sigma_v: r.sigma_v,
         void_ratio: r.void_ratio,
+        void_ratio_nominal: r.void_ratio_nominal,
+        equilibrium: r.equilibrium,
         axial_strain: r.axial_strain,
         n_particles: r.n_particles,
         n_broken: r.n_broken,
@@ -181,6 +184,9 @@ pub fn snapshot(sim: &Simulation, index: u32, particles: bool, contacts: bool) -
         index,
         sigma_v: sim.sigma_v(),
         void_ratio: sim.void_ratio(),
+        void_ratio_nominal: sim.void_ratio_nominal(),
+        height: platen_gap(&sim.world),
+        cylinder_radius: 0.5 * sim.config.sample.cylinder_diameter,
         step: sim.world.steps,
         time: sim.world.time,
         particles: if particles {

@@ -1,7 +1,10 @@
 //! Per-particle loads from the last force evaluation: the average stress tensor, the largest
-//! normal contact force and the number of contacts.
+//! normal contact force and the number of contacts. The tensor is the sum of
+//! [`crate::breakage::stress_from_contacts`], taken with the same [`StressSum`] from the
+//! contact arms (tests/core_stress.rs checks the two against each other on a loaded packing).
 
 use super::world::World;
+use crate::breakage::StressSum;
 use crate::math::*;
 use rayon::prelude::*;
 
@@ -40,15 +43,11 @@ impl World {
         let per: Vec<([f64; 6], f64, u32)> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let mut s = [[0.0f64; 3]; 3];
+                let mut s = StressSum::default();
                 let mut fmax = 0.0f64;
                 let mut nc = 0u32;
                 let mut add_contact = |b: Vec3, f: Vec3, fnorm: f64| {
-                    for a in 0..3 {
-                        for c in 0..3 {
-                            s[a][c] += b[a] * f[c];
-                        }
-                    }
+                    s.add(b, f);
                     fmax = fmax.max(fnorm);
                     nc += 1;
                 };
@@ -92,21 +91,7 @@ impl World {
                         add_contact(scale(c.normal, -arm), f, fel);
                     }
                 }
-                let v = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-                let q = -1.0 / v;
-                let sym = |a: usize, b: usize| 0.5 * q * (s[a][b] + s[b][a]);
-                (
-                    [
-                        sym(0, 0),
-                        sym(0, 1),
-                        sym(0, 2),
-                        sym(1, 1),
-                        sym(1, 2),
-                        sym(2, 2),
-                    ],
-                    fmax,
-                    nc,
-                )
+                (s.tensor(r), fmax, nc)
             })
             .collect();
         ParticleLoads {

@@ -413,7 +413,7 @@ impl World {
     /// True when the neighbour list (pairs and wall candidates) must be rebuilt before the
     /// next force evaluation: the particle set changed, a particle moved more than skin/2
     /// since the last build, or a wall moved more than skin/2 (or was added or replaced).
-    fn list_is_stale(&self) -> bool {
+    pub(super) fn list_is_stale(&self) -> bool {
         let half_skin = 0.5 * self.skin;
         self.needs_rebuild
             || self.max_disp2 > half_skin * half_skin
