@@ -1,6 +1,7 @@
 # The paper's four simulations at the paper's scale (de Bono & McDowell 2016): 857 silica
 # grains of 2 mm in a 20 mm cylinder, e0 = 0.75, 125 kPa stress increments to 50 MPa, no
-# density scaling, Weibull m = 3.3 with 41.7 MPa at 2 mm, at most 30000 particles.
+# density scaling, Weibull m = 3.3 with 41.7 MPa at 2 mm, the paper's fragment release (the
+# full force of the siblings' overlap, `breakage.release.mode: paper`), at most 30000 particles.
 # One simulation per criterion (q, p, sigma1, Fmax/d^2). Expect days of CPU time.
 # Run: dembreak run campaigns/paper.yaml   (results in results/paper/; resumable)
 name: paper
@@ -27,6 +28,8 @@ base:
     reference_diameter: 0.002
     size_effect: volume
     separation_steps: 2000
+    release:
+      mode: paper
   numerics:
     density_scale: 1.0
   stop:

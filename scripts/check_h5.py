@@ -56,6 +56,8 @@ ROOT_ATTRS = {
 SERIES = {
     "sigma_v": ("float", "Pa"),
     "void_ratio": ("float", "1"),
+    "void_ratio_nominal": ("float", "1"),
+    "equilibrium": ("uint", "1"),
     "axial_strain": ("float", "1"),
     "n_particles": ("uint", "1"),
     "n_broken": ("uint", "1"),
@@ -68,8 +70,9 @@ SERIES = {
 }
 
 # Snapshot attributes: name -> kind.
-SNAPSHOT_ATTRS = {"index": "int", "sigma_v": "float", "void_ratio": "float", "step": "int",
-                  "time": "float"}
+SNAPSHOT_ATTRS = {"index": "int", "sigma_v": "float", "void_ratio": "float",
+                  "void_ratio_nominal": "float", "height": "float", "cylinder_radius": "float",
+                  "step": "int", "time": "float"}
 
 # Snapshot datasets: group -> {name: (kind, columns or None, units)}.
 SNAPSHOT = {

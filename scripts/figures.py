@@ -6,7 +6,7 @@ Usage: figures.py DIR
 fig1_compression.png      log e vs log sigma_v, every simulation, with the law's slope 1/(2b)
 fig3_normalised_stress.png e and particle count vs mean characteristic stress / initial strength
 fig4_psd.png              percent finer by mass vs size, snapshots 1 MPa apart (one panel per run)
-fig5_fractal.png          log N(>= d) vs log d at the last snapshot, with the fitted D
+fig5_fractal.png          particles per size class vs size at the last snapshot, with D's line
 fig6_fractal_evolution.png D vs sigma_v
 fig7_work_surface.png     work per solid volume vs new surface per solid volume (eq. 16)
 fig9_coordination.png     mean coordination vs size (snapshot nearest 25 000 particles)
@@ -14,14 +14,18 @@ fig10_stress_strength.png mean characteristic stress of load-carrying particles 
                           strength vs size (last snapshot)
 fig11_class_stress.png    mean characteristic stress per size class vs sigma_v (panel per run)
 
-Definitions (same rules as the Rust summary, docs/analysis.md): D is minus the slope of
-log N(>= d) vs log d over the size classes holding >= 10 particles, at least 3 classes.
+The fractal dimension, its straight range and its line are those of `dembreak summary DIR
+--json` (docs/analysis.md), read from DIR/summary.json when it is newer than every DIR/*.h5,
+else from the dembreak binary ($DEMBREAK_BIN, target/release/dembreak, or `dembreak` on PATH).
 """
 
 import glob
+import json
 import math
 import os
 import re
+import shutil
+import subprocess
 import sys
 
 import matplotlib
@@ -32,8 +36,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import FuncFormatter  # noqa: E402
 
-MIN_COUNT = 10
-MIN_CLASSES = 3
 DPI = 110
 
 
@@ -92,17 +94,28 @@ def load(path):
     return sim
 
 
-def fractal(sizes):
-    """(D, diameters, N(>= d), fit coefficients) over the classes with >= MIN_COUNT particles."""
-    order = np.argsort(-sizes["diameter"])
-    d = sizes["diameter"][order]
-    n = sizes["count"][order].astype(float)
-    above = np.cumsum(n)
-    use = n >= MIN_COUNT
-    if use.sum() < MIN_CLASSES:
-        return None, d, above, None
-    c = np.polyfit(np.log10(d[use]), np.log10(above[use]), 1)
-    return -c[0], d, above, (c, d[use])
+def summaries(out, files):
+    """Per-simulation objects of `dembreak summary OUT --json`, by name."""
+    cached = os.path.join(out, "summary.json")
+    if os.path.exists(cached) and all(os.path.getmtime(cached) >= os.path.getmtime(f) for f in files):
+        with open(cached) as f:
+            items = json.load(f)
+    else:
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        exe = os.environ.get("DEMBREAK_BIN") or os.path.join(root, "target", "release", "dembreak")
+        if not os.path.exists(exe):
+            exe = shutil.which("dembreak") or sys.exit("no dembreak binary: build it or set DEMBREAK_BIN")
+        items = json.loads(subprocess.run([exe, "summary", out, "--json"], check=True,
+                                          capture_output=True, text=True).stdout)
+    return {o["name"]: o for o in items if not o.get("group")}
+
+
+def fractal_line(fit):
+    """(d_min, d_max, intercept, D) of a summary or snapshot object, None without a D."""
+    if fit.get("fractal_dimension") is None:
+        return None
+    return (fit["fractal_d_min_m"], fit["fractal_d_max_m"], fit["fractal_intercept"],
+            fit["fractal_dimension"])
 
 
 def plain_log(*axes, leads=(1, 2, 5)):
@@ -146,6 +159,7 @@ def main(out):
             print("skipping %s: %s" % (p, err), file=sys.stderr)
     if not sims:
         sys.exit("no readable simulation files in %s" % out)
+    summary = summaries(out, files)
 
     # Fig. 1: log e vs log sigma_v with the compression law's slope.
     fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -200,28 +214,34 @@ def main(out):
         plain_log(ax.xaxis)
     save(fig, out, "fig4_psd.png")
 
-    # Fig. 5: log N(>= d) vs log d at the last snapshot.
+    # Fig. 5: particles per size class vs size at the last snapshot, with the line of D
+    # over its straight range only.
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for s in sims:
         if not s["snaps"]:
             continue
-        dim, d, above, fit = fractal(s["snaps"][-1]["sizes"])
-        label = s["name"] + (": D = %.2f" % dim if dim is not None else ": no D")
-        line = ax.loglog(d * 1e3, above, "o", ms=4, label=label)[0]
-        if fit is not None:
-            c, du = fit
-            ax.loglog(du * 1e3, 10 ** np.polyval(c, np.log10(du)), "-", color=line.get_color())
+        z = s["snaps"][-1]["sizes"]
+        line = fractal_line(summary.get(s["name"], {}))
+        if line:
+            label = "%s: D = %.2f (%.2f-%.2f mm)" % (s["name"], line[3], line[0] * 1e3, line[1] * 1e3)
+        else:
+            label = s["name"] + ": no D"
+        pts = ax.loglog(z["diameter"] * 1e3, z["count"], "o", ms=4, label=label)[0]
+        if line:
+            d = np.geomspace(line[0], line[1], 20)
+            ax.loglog(d * 1e3, 10 ** (line[2] - line[3] * np.log10(d)), "-", color=pts.get_color())
     ax.set_xlabel("particle size d (mm)")
-    ax.set_ylabel("number of particles N(>= d) (-)")
+    ax.set_ylabel("number of particles in the size class (-)")
     plain_log(ax.xaxis)
     ax.legend(fontsize=7)
     save(fig, out, "fig5_fractal.png")
 
-    # Fig. 6: D vs sigma_v.
+    # Fig. 6: D vs sigma_v (snapshots with a straight range).
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for s in sims:
-        pts = [(q["sigma"] / 1e6, fractal(q["sizes"])[0]) for q in s["snaps"]]
-        pts = [p for p in pts if p[1] is not None]
+        snaps = summary.get(s["name"], {}).get("snapshots", [])
+        pts = [(q["sigma_v_pa"] / 1e6, q["fractal_dimension"]) for q in snaps
+               if q.get("fractal_dimension") is not None]
         ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, label=s["name"])
     ax.set_xlabel("vertical stress $\\sigma_v$ (MPa)")
     ax.set_ylabel("fractal dimension D (-)")

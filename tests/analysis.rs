@@ -670,6 +670,7 @@ fn figures_script_writes_every_png() {
         .arg(&script)
         .arg(&dir)
         .env("MPLBACKEND", "Agg")
+        .env("DEMBREAK_BIN", env!("CARGO_BIN_EXE_dembreak"))
         .output()
         .unwrap();
     println!(

@@ -167,3 +167,63 @@ fn stress_includes_tangential_wall_forces() {
         );
     }
 }
+
+/// The stress a run uses (`World::particle_loads`, summed from the contact arms of the force
+/// pass) is the tested `stress_from_contacts` of the contacts a snapshot records (contact
+/// point in the middle of each overlap, force on the particle), for every grain of a sample
+/// loaded to 2 MPa.
+#[test]
+fn the_stress_the_run_uses_is_the_tested_contact_sum() {
+    use dembreak::breakage::stress_from_contacts;
+    use dembreak::io::wall_index_of;
+    use dembreak::oedometer::snapshot::contact_snapshot;
+    use dembreak::oedometer::{SceneConfig, Simulation};
+    let mut c = SceneConfig::default();
+    c.sample.n_particles = 150;
+    c.sample.cylinder_diameter = 0.012;
+    c.sample.prep_platen_speed = 2.0;
+    c.numerics.density_scale = 100.0;
+    c.loading.stress_increment = 1.0e6;
+    c.breakage.enabled = false;
+    let mut sim = Simulation::new(c).unwrap();
+    sim.run_stage().expect("no failure");
+    sim.run_stage().expect("no failure");
+    let w = &sim.world;
+    let p = &w.particles;
+    let loads = w.particle_loads();
+    let cs = contact_snapshot(&sim);
+    let slot: std::collections::HashMap<i64, usize> =
+        p.id.iter().enumerate().map(|(k, &id)| (id as i64, k)).collect();
+    let mut contacts: Vec<Vec<(Vec3, Vec3)>> = vec![Vec::new(); p.len()];
+    for (k, pr) in cs.pair.iter().enumerate() {
+        let i = slot[&pr[0]];
+        let (xi, ri, d) = (p.position[i], p.radius[i], cs.overlap[k]);
+        match wall_index_of(pr[1]) {
+            Some(wi) => {
+                // The contact point lies r - delta/2 from the centre, against the wall normal.
+                let n = w.walls[wi].contact(xi, ri).unwrap().normal;
+                contacts[i].push((axpy(xi, -(ri - 0.5 * d), n), cs.force[k]));
+            }
+            None => {
+                let j = slot[&pr[1]];
+                let xj = p.position[j];
+                let dir = scale(sub(xj, xi), 1.0 / norm(sub(xj, xi)));
+                let xc = axpy(xi, ri - 0.5 * d, dir);
+                contacts[i].push((xc, cs.force[k]));
+                contacts[j].push((xc, scale(cs.force[k], -1.0)));
+            }
+        }
+    }
+    let (mut worst, mut scale_) = (0.0f64, 0.0f64);
+    for i in 0..p.len() {
+        let want = stress_from_contacts(p.position[i], p.radius[i], &contacts[i]);
+        for k in 0..6 {
+            worst = worst.max((loads.stress[i][k] - want[k]).abs());
+            scale_ = scale_.max(want[k].abs());
+        }
+        assert_eq!(loads.coordination[i] as usize, contacts[i].len());
+    }
+    println!("largest difference {worst:.3e} Pa of stresses up to {scale_:.3e} Pa");
+    assert!(scale_ > 1e6, "no load");
+    assert!(worst <= 1e-9 * scale_);
+}

@@ -166,6 +166,8 @@ fn record_bits(r: &dembreak::oedometer::StageRecord) -> Vec<u64> {
         r.target.to_bits(),
         r.sigma_v.to_bits(),
         r.void_ratio.to_bits(),
+        r.void_ratio_nominal.to_bits(),
+        u64::from(r.equilibrium),
         r.n_particles,
         r.n_broken,
         r.stage_broken,
@@ -322,4 +324,94 @@ fn the_time_step_limit_ends_a_breakage_cascade_after_its_first_round() {
     assert_eq!(last.target, rec.target);
     assert_eq!((last.n_broken, last.n_particles), (broken_1, n_1));
     assert!(last.dt < 0.999 * dt0);
+    // Recorded mid-cascade: flagged as short of equilibrium, the stages before it not.
+    assert!(!last.equilibrium);
+    let n = limited.series.len();
+    assert!(limited.series[..n - 1].iter().all(|r| r.equilibrium));
+}
+
+#[test]
+fn void_ratio_counts_the_solid_shared_by_overlapping_spheres_once() {
+    use dembreak::geometry::volume::{cap_volume, lens_volume, solid_volume, sphere_volume};
+    use dembreak::geometry::Wall;
+    use std::f64::consts::PI;
+    let r = 1e-3;
+    // A cell of 1 cm3 (its walls far from the spheres unless stated).
+    let cell = 1e-6;
+    let e = |vs: f64| (cell - vs) / vs;
+    let far = vec![Wall::plane([0.0, 0.0, -1.0], [0.0, 0.0, 1.0])];
+    // Two spheres overlapping by 0.2 r: a lens of two caps of height 0.1 r.
+    let x2 = [[0.0, 0.0, 0.0], [1.8 * r, 0.0, 0.0]];
+    let v = solid_volume(&x2, &[r, r], [(0, 1)], &far);
+    let lens = 2.0 * PI * (0.1 * r).powi(2) * (3.0 * r - 0.1 * r) / 3.0;
+    let exact = 2.0 * 4.0 / 3.0 * PI * r.powi(3) - lens;
+    assert!((e(v.net()) / e(exact) - 1.0).abs() < 1e-9, "{v:?}");
+    assert!((v.nominal - 2.0 * sphere_volume(r)).abs() < 1e-18);
+    // Three in a row, radii 1, 0.5, 1 mm, each neighbour pair overlapping; the outer two
+    // do not touch, so listing them adds nothing.
+    let (r1, r2) = (r, 0.5 * r);
+    let x3 = [[0.0, 0.0, 0.0], [1.4 * r, 0.0, 0.0], [2.8 * r, 0.0, 0.0]];
+    let v = solid_volume(&x3, &[r1, r2, r1], [(0, 1), (1, 2), (0, 2)], &far);
+    // The lens of spheres a, b at distance d: the caps of heights h_a, h_b on either side of
+    // the plane where the two surfaces meet.
+    let lens_ab = |ra: f64, rb: f64, d: f64| {
+        let xa = (d * d + ra * ra - rb * rb) / (2.0 * d);
+        cap_volume(ra, ra - xa) + cap_volume(rb, rb - (d - xa))
+    };
+    let exact = 2.0 * sphere_volume(r1) + sphere_volume(r2) - 2.0 * lens_ab(r1, r2, 1.4 * r);
+    assert!((e(v.net()) / e(exact) - 1.0).abs() < 1e-9);
+    assert!((lens_volume(r1, r2, 1.4 * r) / lens_ab(r1, r2, 1.4 * r) - 1.0).abs() < 1e-12);
+    // One sphere crossing a plane by 0.3 r: the cap beyond it is not solid of the cell.
+    let floor = vec![Wall::plane([0.0, 0.0, 0.0], [0.0, 0.0, 1.0])];
+    let v = solid_volume(&[[0.0, 0.0, 0.7 * r]], &[r], [], &floor);
+    let exact = sphere_volume(r) - PI * (0.3 * r).powi(2) * (3.0 * r - 0.3 * r) / 3.0;
+    assert!((e(v.net()) / e(exact) - 1.0).abs() < 1e-9);
+    assert!((v.wall_caps - (sphere_volume(r) - exact)).abs() < 1e-18);
+}
+
+#[test]
+fn snapshots_hold_what_recomputes_the_void_ratio() {
+    use dembreak::geometry::volume::solid_volume;
+    use dembreak::io::wall_index_of;
+    use dembreak::oedometer::snapshot::snapshot;
+    let mut c = small(1.0e6, 2.0e6);
+    c.breakage.enabled = false;
+    let mut sim = Simulation::new(c).unwrap();
+    sim.run_stage().expect("no failure");
+    sim.run_stage().expect("no failure");
+    let s = snapshot(&sim, 0, true, true);
+    let p = &s.particles;
+    let rc = s.cylinder_radius;
+    assert_eq!(rc, 0.5 * sim.config.sample.cylinder_diameter);
+    let cell = std::f64::consts::PI * rc * rc * s.height;
+    let vs: f64 = p.radius.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)).sum();
+    let e_nominal = (cell - vs) / vs;
+    assert!((e_nominal / s.void_ratio_nominal - 1.0).abs() < 1e-12);
+    // The net value from the snapshot's particles and its list of contacts (the pairs that
+    // overlap), with the scene's walls.
+    let slot: std::collections::HashMap<u64, usize> =
+        p.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
+    let pairs: Vec<(usize, usize)> = s
+        .contacts
+        .pair
+        .iter()
+        .filter(|pr| wall_index_of(pr[1]).is_none())
+        .map(|pr| (slot[&(pr[0] as u64)], slot[&(pr[1] as u64)]))
+        .collect();
+    let v = solid_volume(&p.position, &p.radius, pairs, &sim.world.walls);
+    let e_net = (cell - v.net()) / v.net();
+    println!(
+        "sigma_v {:.3} MPa: e net {:.6}, nominal {:.6} (lenses {:.3e} m3, wall caps {:.3e} m3)",
+        s.sigma_v * 1e-6,
+        s.void_ratio,
+        s.void_ratio_nominal,
+        v.lenses,
+        v.wall_caps
+    );
+    assert!((e_net / s.void_ratio - 1.0).abs() < 1e-9);
+    // Overlaps make the net solid smaller, so e net is above the nominal.
+    assert!(s.void_ratio > s.void_ratio_nominal && v.lenses > 0.0);
+    let last = sim.series.last().unwrap();
+    assert_eq!(last.void_ratio.to_bits(), s.void_ratio.to_bits());
+    assert!(last.equilibrium);
 }

@@ -217,3 +217,84 @@ fn siblings_broken_again_while_squeezed_inherit_the_release() {
     println!("without inheritance: largest travel per step {travel0:.2e} r_f, {failure0:?}");
     assert!(failure0.is_some() || travel0 > 10.0 * travel);
 }
+
+#[test]
+fn paper_release_applies_the_full_overlap_force_with_a_stable_step() {
+    use dembreak::breakage::fragment_radius;
+    use dembreak::oedometer::config::ReleaseMode;
+    use dembreak::oedometer::sample::platen_gap;
+    use dembreak::oedometer::{SceneConfig, Simulation};
+    // 150 grains pressed to 4 MPa (unbreakable by themselves), then the most loaded grain
+    // breaks with the paper's release: no allowance, no cap.
+    let mut c = SceneConfig::default();
+    c.sample.n_particles = 150;
+    c.sample.cylinder_diameter = 0.012;
+    c.sample.prep_platen_speed = 2.0;
+    c.numerics.density_scale = 100.0;
+    c.loading.stress_increment = 1.0e6;
+    c.breakage.fmax_strength = 1e12;
+    c.breakage.release.mode = ReleaseMode::Paper;
+    let mut sim = Simulation::new(c).unwrap();
+    for _ in 0..4 {
+        sim.run_stage().expect("no failure");
+    }
+    let dt_before = sim.world.dt;
+    let first = most_loaded(&sim, &[]);
+    let r_parent = sim.world.particles.radius[first[0].0];
+    let r_f = fragment_radius(r_parent);
+    let e_before = sim.world.particles.kinetic_energy_integrated() + sim.world.elastic_energy();
+    let h_before = platen_gap(&sim.world);
+    sim.break_particles(&first);
+    assert!(sim.world.release.is_empty(), "the paper's release holds nothing back");
+    // The sibling contact at its initial overlap: Hertz energy, and the critical step of its
+    // tangent stiffness k = (3/2) (4/3) E* sqrt(R* delta) with the integrated masses.
+    let w = &sim.world;
+    let delta0 = sibling_overlap(r_parent);
+    let r_eff = 0.5 * r_f;
+    let e_sibling = w.law.hertz_energy(r_eff, delta0);
+    let m_f = 1.0 / w.particles.inv_mass[w.particles.len() - 1];
+    let k = 2.0 * w.law.e_star * (r_eff * delta0).sqrt();
+    let dt_sibling = sim.config.numerics.dt_safety * 2.0 * (0.5 * m_f / k).sqrt();
+    sim.servo_steps(1).unwrap();
+    let dt_paper = sim.world.dt;
+    let dt_auto = sim.world.automatic_time_step();
+    println!(
+        "step before {dt_before:.3e} s, Rayleigh of the fragment {dt_auto:.3e} s, paper {dt_paper:.3e} s \
+         (sibling bound {dt_sibling:.3e} s, ratio {:.3})",
+        dt_paper / dt_auto
+    );
+    assert!(dt_paper <= dt_sibling * (1.0 + 1e-9));
+    assert!(dt_paper / dt_auto > 0.45 && dt_paper / dt_auto < 0.65);
+    // The full force separates the siblings without escape or tunnelling, and the energy
+    // of the integrated dynamics stays below what was there plus the overlap's energy plus
+    // the platen's work (at most twice the target times its travel), then decays.
+    let target = sim.target;
+    let area = std::f64::consts::PI * 0.25 * sim.config.sample.cylinder_diameter.powi(2);
+    let (mut peak, mut travel) = (0.0f64, 0.0f64);
+    for _ in 0..200 {
+        sim.servo_steps(10).expect("no failure");
+        peak = peak.max(sim.world.particles.kinetic_energy_integrated());
+        for v in &sim.world.particles.velocity {
+            travel = travel.max(norm(*v) * sim.world.dt / r_f);
+        }
+        let top = -sim.world.walls[1].offset();
+        let rc = 0.5 * sim.config.sample.cylinder_diameter;
+        let p = &sim.world.particles;
+        assert!((0..p.len()).all(|k| {
+            let x = p.position[k];
+            x.iter().all(|c| c.is_finite()) && x[0].hypot(x[1]) < rc && x[2] > 0.0 && x[2] < top
+        }));
+    }
+    let platen = 2.0 * target * area * (platen_gap(&sim.world) - h_before).abs();
+    let bound = e_before + e_sibling + platen;
+    let late = sim.world.particles.kinetic_energy_integrated();
+    println!(
+        "peak KE {peak:.3e} J <= {bound:.3e} J (sibling overlap {e_sibling:.3e} J), late {late:.3e} J, \
+         largest travel per step {travel:.3e} r_f"
+    );
+    assert!(peak > 0.0 && peak <= bound);
+    assert!(late < 0.1 * peak);
+    assert!(travel < 0.05);
+    // Once the siblings are apart the step returns to the Rayleigh step.
+    assert!(sim.world.dt > 0.9 * dt_auto);
+}

@@ -597,7 +597,7 @@ fn fmt_mean_std(g: &GroupSummary, key: &str, scale: f64, decimals: usize) -> Str
 }
 
 /// Column headers of the table.
-const COLUMNS: [&str; 18] = [
+const COLUMNS: [&str; 20] = [
     "name",
     "crit",
     "m",
@@ -614,6 +614,8 @@ const COLUMNS: [&str; 18] = [
     "law",
     "ncl_R2",
     "D",
+    "D_range_mm",
+    "e_end",
     "W/dS_J/m2",
     "wall_s",
 ];
@@ -646,6 +648,11 @@ pub fn summary_table(sims: &[SimulationSummary], groups: &[GroupSummary]) -> Str
             fmt_opt(s.ncl_law_slope, 1.0, 3),
             fmt_opt(s.ncl_r2, 1.0, 3),
             fmt_opt(s.fractal_dimension, 1.0, 2),
+            match (s.fractal_d_min_m, s.fractal_d_max_m) {
+                (Some(a), Some(b)) => format!("{:.3}-{:.3}", a * 1e3, b * 1e3),
+                _ => "-".into(),
+            },
+            fmt_opt(s.final_void_ratio, 1.0, 4),
             fmt_opt(s.work_surface_slope_j_m2, 1.0, 1),
             fmt_opt(s.wall_s, 1.0, 0),
         ]);
@@ -668,6 +675,8 @@ pub fn summary_table(sims: &[SimulationSummary], groups: &[GroupSummary]) -> Str
             String::new(),
             fmt_mean_std(g, "ncl_r2", 1.0, 3),
             fmt_mean_std(g, "fractal_dimension", 1.0, 2),
+            String::new(),
+            fmt_mean_std(g, "final_void_ratio", 1.0, 4),
             fmt_mean_std(g, "work_surface_slope_j_m2", 1.0, 1),
             fmt_mean_std(g, "wall_s", 1.0, 0),
         ]);
