@@ -1,8 +1,16 @@
 #!/usr/bin/env bash
-# The test command: installs what is missing, checks formatting and lints, runs every test.
+# The test command: installs what is missing, checks formatting and lints, runs every test,
+# then the one-node Slurm check (tests/slurm.rs, scripts/slurm-check.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# The system Python first on PATH, as on a stock Debian machine: a fresh clone's project
+# virtual environment is made from /usr/bin/python3 (installing python3-venv if needed).
+export PATH="/usr/bin:$PATH"
 bash scripts/setup.sh
+echo "test.sh: project Python: $(scripts/python -c 'import sys, h5py, vtk; print(sys.executable, sys.version.split()[0], "from", sys.base_prefix, "| h5py", h5py.__version__, "| vtk", vtk.vtkVersion.GetVTKVersion())')"
 cargo fmt --all -- --check
 cargo clippy --all-targets -- -D warnings
 cargo test
+# The Slurm check installs slurm-wlm and munge and starts daemons: run on its own, with its
+# output shown. It says plainly when it cannot run here (and then does not fail).
+cargo test --test slurm -- --ignored --nocapture

@@ -1,5 +1,6 @@
 //! The `dembreak` command line: campaigns of oedometer simulations (`run`, `validate`,
-//! `status`, `resume`), single simulations (`sim`) and the benchmark (`bench`). Thin: the work
+//! `status`, `resume`, `summary`, `slurm`), ParaView files (`export`), single simulations
+//! (`sim`) and the benchmark (`bench`). Thin: the work
 //! is done by [`dembreak::campaign`] and [`dembreak::bench`]. Exit status: 0 success, 1 a simulation failed or stopped on an
 //! error, 2 bad input or a refused folder.
 
@@ -46,6 +47,20 @@ enum Command {
         /// Plain log lines instead of progress bars.
         #[arg(long)]
         log: bool,
+        /// Run only this simulation, by its index (from 0, as `validate` lists them) or name,
+        /// beside other processes running other simulations of the campaign in the same
+        /// folder (a Slurm array task; see `dembreak slurm`).
+        #[arg(long, value_name = "INDEX|NAME", conflicts_with = "restart")]
+        sim: Option<String>,
+    },
+    /// Write an sbatch job-array script for a campaign (one array task per simulation) into
+    /// its shared output folder, and print how to submit it.
+    Slurm(SlurmArgs),
+    /// Write the ParaView file (<name>.vtkhdf, VTKHDF) of every simulation of a folder, from
+    /// its HDF5 file (finished or not).
+    Export {
+        /// Campaign or simulation output folder (its *.h5 files).
+        dir: PathBuf,
     },
     /// Check a campaign file and list its simulations; writes nothing.
     Validate {
@@ -89,6 +104,40 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+}
+
+#[derive(clap::Args, Debug)]
+struct SlurmArgs {
+    /// Campaign YAML file.
+    file: PathBuf,
+    /// Shared output folder, visible from every compute node (required).
+    #[arg(long)]
+    out: PathBuf,
+    /// Slurm partition [default: the cluster's].
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit of each task: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS [default:
+    /// the partition's].
+    #[arg(long)]
+    time: Option<String>,
+    /// Cores per task (also the simulation's threads).
+    #[arg(long, default_value_t = 1)]
+    cpus_per_task: usize,
+    /// Memory per task, e.g. 4G or 500M [default: the cluster's].
+    #[arg(long)]
+    mem: Option<String>,
+    /// Most array tasks running at once [default: no limit].
+    #[arg(long)]
+    max_running: Option<usize>,
+    /// Job name [default: dembreak-<campaign name>].
+    #[arg(long)]
+    job_name: Option<String>,
+    /// A further sbatch option written as `#SBATCH OPT` (repeatable), e.g. --sbatch=--account=proj.
+    #[arg(long = "sbatch", value_name = "OPT", allow_hyphen_values = true)]
+    sbatch: Vec<String>,
+    /// The dembreak executable the tasks run (absolute) [default: this one].
+    #[arg(long)]
+    dembreak: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -353,7 +402,31 @@ fn main() -> ExitCode {
             restart,
             extend,
             log,
-        } => report(campaign::cmd_run(&file, out, threads, restart, extend, log)),
+            sim,
+        } => report(campaign::cmd_run(
+            &file,
+            out,
+            threads,
+            restart,
+            extend,
+            log,
+            sim.as_deref(),
+        )),
+        Command::Slurm(a) => printed(campaign::slurm::cmd_slurm(
+            &a.file,
+            &a.out,
+            &campaign::slurm::SlurmOptions {
+                partition: a.partition,
+                time: a.time,
+                cpus_per_task: a.cpus_per_task,
+                mem: a.mem,
+                max_running: a.max_running,
+                job_name: a.job_name,
+                extra: a.sbatch,
+                dembreak: a.dembreak,
+            },
+        )),
+        Command::Export { dir } => printed(dembreak::io::vtkhdf::cmd_export(&dir)),
         Command::Resume { dir, threads, log } => report(campaign::cmd_resume(&dir, threads, log)),
         Command::Validate { file } => printed(campaign::cmd_validate(&file)),
         Command::Status { dir } => printed(campaign::cmd_status(&dir)),

@@ -2,7 +2,6 @@
 //! synthetic HDF5 files written with the io writer, and `scripts/figures.py` on that folder.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use dembreak::analysis::metrics::{interpolate, mean_std};
 use dembreak::analysis::{
@@ -15,6 +14,8 @@ use dembreak::io::{
     Status, NO_PARENT,
 };
 use dembreak::oedometer::SceneConfig;
+
+mod pyenv;
 
 /// Serialises the tests that write HDF5 files or spawn processes: HDF5 opens files without
 /// `O_CLOEXEC`, so a child spawned while another test writes would hold that file's lock.
@@ -571,20 +572,13 @@ const FIGURES: [&str; 9] = [
 #[test]
 fn figures_script_writes_every_png() {
     let _g = serial();
-    let probe = Command::new("python3")
-        .args(["-c", "import h5py, numpy, matplotlib"])
-        .output();
-    match probe {
-        Ok(o) if o.status.success() => {}
-        _ => {
-            println!("SKIPPED: python3 with h5py, numpy and matplotlib is not available");
-            return;
-        }
+    if !pyenv::available("h5py, numpy, matplotlib") {
+        return;
     }
     let (dir, _) = synthetic_dir("figures");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/figures.py");
     let t0 = std::time::Instant::now();
-    let out = Command::new("python3")
+    let out = pyenv::python()
         .arg(&script)
         .arg(&dir)
         .env("MPLBACKEND", "Agg")

@@ -16,6 +16,8 @@ use std::process::{Command, Output, Stdio};
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
+mod pyenv;
+
 static SERIAL: Mutex<()> = Mutex::new(());
 
 fn serial() -> MutexGuard<'static, ()> {
@@ -345,9 +347,9 @@ fn log_stages(log: &str) -> BTreeMap<String, Vec<(u64, f64)>> {
     m
 }
 
-/// Runs `scripts/NAME` with python3 on the HDF5 file `h5`, then `args`.
+/// Runs `scripts/NAME` with the project's Python on the HDF5 file `h5`, then `args`.
 fn python_script(name: &str, h5: &Path, args: &[&str]) -> Output {
-    Command::new("python3")
+    pyenv::python()
         .arg(
             Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("scripts")
@@ -361,13 +363,7 @@ fn python_script(name: &str, h5: &Path, args: &[&str]) -> Output {
 }
 
 fn h5py_available() -> bool {
-    Command::new("python3")
-        .args(["-c", "import h5py, numpy"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false)
+    pyenv::available("h5py, numpy")
 }
 
 /// Snapshot indices the schedule must give: 0, then each stage whose target reaches a new
@@ -477,9 +473,6 @@ fn campaign_files_pass_the_h5py_checker() {
     assert_eq!(manifest["simulations"].as_array().unwrap().len(), 2);
     let stages = log_stages(&log);
     let h5py = h5py_available();
-    if !h5py {
-        println!("NOTICE: python3 with h5py and numpy not available: skipping the h5py check");
-    }
     for sim in &c.simulations {
         let h5 = out.join(format!("{}.h5", sim.name));
         assert!(
@@ -855,7 +848,7 @@ fn sim_command_prints_each_stage_and_writes_hdf5() {
     assert!(s.particles.is_empty() && s.contacts.is_empty());
     assert_eq!(s.sizes.count.iter().sum::<u64>(), rows[0].n_particles);
     if h5py_available() {
-        let o = Command::new("python3")
+        let o = pyenv::python()
             .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/check_h5.py"))
             .arg(&h5)
             .env("HDF5_USE_FILE_LOCKING", "FALSE")

@@ -16,6 +16,8 @@ use dembreak::io::{
     Status, NO_PARENT,
 };
 
+mod pyenv;
+
 /// Serialises the tests of this file. HDF5 opens files without `O_CLOEXEC`, so a child
 /// process (python3, the killed writer) spawned while another test has a file open would
 /// inherit its descriptor and with it the HDF5 file lock, making reads of that file fail
@@ -183,29 +185,21 @@ fn assert_same<T: std::fmt::Debug>(got: &T, want: &T, what: &str) {
 }
 
 fn h5py_available() -> bool {
-    let ok = Command::new("python3")
-        .args(["-c", "import h5py"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !ok {
-        println!("NOTICE: python3 with h5py not available; skipping the h5py checks");
-    }
-    ok
+    pyenv::available("h5py, numpy")
 }
 
 /// Runs scripts/check_h5.py on `file` from working directory `cwd` (to check that relative
 /// external links resolve against the main file's folder, not the working directory).
 fn check_with_h5py(file: &Path, expect: &serde_json::Value, cwd: &Path) -> (bool, String) {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/check_h5.py");
-    let out = Command::new("python3")
+    let out = pyenv::python()
         .arg(&script)
         .arg(file)
         .arg("--expect-json")
         .arg(expect.to_string())
         .current_dir(cwd)
         .output()
-        .expect("running python3");
+        .expect("running scripts/python");
     let text = format!(
         "{}{}",
         String::from_utf8_lossy(&out.stdout),

@@ -5,7 +5,8 @@
 //! - [`expand`]: expansion into simulations (criteria x moduli x seeds x sweeps), names, hash;
 //! - [`runner`]: the output folder, manifest, worker pools, one simulation's files, resume;
 //! - [`status`]: the state of each simulation of a folder;
-//! - [`progress`]: progress bars or plain log lines.
+//! - [`progress`]: progress bars or plain log lines;
+//! - [`slurm`]: the sbatch job-array script of a campaign (one array task per simulation).
 //!
 //! The `dembreak` subcommands are thin wrappers of the `cmd_*` functions here. The file
 //! format is documented in `docs/campaign.md`.
@@ -13,6 +14,7 @@
 pub mod expand;
 pub mod progress;
 pub mod runner;
+pub mod slurm;
 pub mod spec;
 pub mod status;
 
@@ -28,9 +30,37 @@ pub use status::{campaign_status, checkpoint_stage, SimState, SimStatus, StageIn
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-/// Default output folder of a campaign: `results/<name>`.
+/// Folder of the default output folders, git-ignored: the committed `results/` are made
+/// with an explicit `--out`.
+pub const RUNS_DIR: &str = "runs";
+
+/// Default output folder of a campaign: `runs/<name>`.
 pub fn default_out(c: &Campaign) -> PathBuf {
-    Path::new("results").join(&c.name)
+    Path::new(RUNS_DIR).join(&c.name)
+}
+
+/// The simulation of `c` that `sel` names: its index in expansion order (as `validate` lists
+/// them, from 0) or its name.
+pub fn select_simulation(c: &Campaign, sel: &str) -> Result<usize, String> {
+    let n = c.simulations.len();
+    if let Some(i) = c.simulations.iter().position(|s| s.name == sel) {
+        return Ok(i);
+    }
+    match sel.parse::<usize>() {
+        Ok(i) if i < n => Ok(i),
+        _ => Err(format!(
+            "--sim {sel}: campaign {} has {n} simulations: give an index 0..={} or a name \
+             (`dembreak validate` lists them), e.g. {}",
+            c.name,
+            n.saturating_sub(1),
+            c.simulations
+                .iter()
+                .take(3)
+                .map(|s| s.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
 }
 
 /// Progress bars on a terminal (unless `log`), plain flushed lines otherwise.
@@ -84,8 +114,9 @@ pub fn summary_text(s: &RunSummary) -> String {
     )
 }
 
-/// `dembreak run FILE [--out DIR] [--threads N] [--restart | --extend]`: checks the whole campaign
-/// (nothing is written for a bad file), then runs it (see [`run_campaign`]).
+/// `dembreak run FILE [--out DIR] [--threads N] [--restart | --extend] [--sim K]`: checks the
+/// whole campaign (nothing is written for a bad file), then runs it, or with `sim` only its
+/// simulation of that index or name (see [`run_campaign`]).
 pub fn cmd_run(
     file: &Path,
     out: Option<PathBuf>,
@@ -93,9 +124,11 @@ pub fn cmd_run(
     restart: bool,
     extend: bool,
     log: bool,
+    sim: Option<&str>,
 ) -> Result<RunSummary, String> {
     let (c, text) = Campaign::load(file).map_err(|e| e.to_string())?;
     let out = out.unwrap_or_else(|| default_out(&c));
+    let only = sim.map(|s| select_simulation(&c, s)).transpose()?;
     let progress = make_progress(&c, log);
     run_campaign(
         &c,
@@ -105,6 +138,7 @@ pub fn cmd_run(
             threads,
             restart,
             extend,
+            only,
         },
         progress.as_ref(),
     )
@@ -129,6 +163,7 @@ pub fn cmd_resume(dir: &Path, threads: usize, log: bool) -> Result<RunSummary, S
             threads,
             restart: false,
             extend: false,
+            only: None,
         },
         progress.as_ref(),
     )

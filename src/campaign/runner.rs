@@ -6,10 +6,23 @@
 //!   simulations ([`Manifest`]);
 //! - `<name>.h5` (+ `<name>.h5.d/` while it runs): the HDF5 output of each simulation
 //!   (`docs/hdf5-layout.md`);
+//! - `<name>.vtkhdf`: the ParaView file of a finished simulation ([`crate::io::vtkhdf`]),
+//!   written after its HDF5 file is consolidated (`dembreak export DIR` makes it for any
+//!   simulation, also one that is still running or was killed);
 //! - `<name>.ckpt`: the checkpoint of an unfinished simulation, rewritten atomically after
 //!   every stage, and within a long stage between two of its breakage rounds at most every
 //!   [`MID_STAGE_CHECKPOINT_S`] seconds; removed when the simulation ends;
-//! - `.dembreak.lock`: the process id of the run in progress.
+//! - `.dembreak.lock`: the process id of a whole-campaign run in progress (one machine);
+//! - `.locks/<name>.lock`: the lock of one simulation ([`SimLock`], an advisory `flock`
+//!   that works across the machines of a shared file system with locks, e.g. NFSv4), held
+//!   by the process that runs it and released by the kernel when that process dies.
+//!
+//! Concurrency: any number of processes, on any machines, may run simulations of one
+//! campaign in one folder at once (`dembreak run FILE --out DIR --sim K`, one per Slurm array
+//! task). Invariants: a simulation is run, resumed or consolidated only by the holder of its
+//! lock; the manifest and the campaign copy are written only with the same content (the
+//! folder's campaign hash is checked first) and through a temporary file unique to the
+//! writer, renamed into place, so readers see one whole version or the other, never a mix.
 //!
 //! Order of the writes after each stage: the snapshot (if due), the main HDF5 file with the
 //! whole series, then the checkpoint. A SIGKILL at any moment therefore leaves a checkpoint
@@ -37,6 +50,8 @@ pub const MANIFEST: &str = "manifest.json";
 pub const CAMPAIGN_COPY: &str = "campaign.yaml";
 /// Name of the lock file of a running campaign.
 pub const LOCK: &str = ".dembreak.lock";
+/// Folder of the per-simulation locks in a campaign folder.
+pub const LOCKS_DIR: &str = ".locks";
 /// `format` of the manifest.
 pub const MANIFEST_FORMAT: &str = "dembreak-campaign";
 /// Least wall-clock time between two checkpoints taken inside one stage (between its
@@ -142,6 +157,9 @@ pub struct RunOptions {
     /// of its simulations: unfinished simulations continue from their checkpoints under the
     /// new limits; finished ones are kept as they are.
     pub extend: bool,
+    /// Run only this simulation (its index in expansion order), beside other processes that
+    /// may be running other simulations of the campaign in the same folder; None: all.
+    pub only: Option<usize>,
 }
 
 /// How one simulation of a run ended.
@@ -223,6 +241,100 @@ impl Drop for FolderLock {
     }
 }
 
+/// The lock of one simulation of a campaign folder: an exclusive advisory lock (`flock`) on
+/// `<dir>/.locks/<name>.lock`, whose text names the holder (`host pid`). Released when
+/// dropped or when the process dies (also SIGKILL, also a failed node, once the file server
+/// notices). The lock file is never removed: removing it could let two processes lock two
+/// different files of one name.
+pub struct SimLock {
+    _file: fs::File,
+}
+
+/// This machine's host name (`/proc/sys/kernel/hostname`, else `$HOSTNAME`, else `?`).
+pub fn host_name() -> String {
+    fs::read_to_string("/proc/sys/kernel/hostname")
+        .ok()
+        .or_else(|| std::env::var("HOSTNAME").ok())
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "?".into())
+}
+
+/// Path of the lock file of simulation `name` in `dir`.
+pub fn sim_lock_path(dir: &Path, name: &str) -> PathBuf {
+    dir.join(LOCKS_DIR).join(format!("{name}.lock"))
+}
+
+impl SimLock {
+    /// Takes the lock of simulation `name` in `dir`: Ok(Ok(lock)), or Ok(Err(holder)) when
+    /// another process holds it (`holder`: its `host pid`, or `?`). A busy lock is tried a
+    /// few times over 0.2 s, so that a reader's brief shared lock ([`sim_lock_holder`]) is
+    /// not taken for a running simulation.
+    pub fn try_acquire(dir: &Path, name: &str) -> Result<Result<Self, String>, String> {
+        use std::io::{Seek, Write};
+        let path = sim_lock_path(dir, name);
+        let locks = dir.join(LOCKS_DIR);
+        fs::create_dir_all(&locks)
+            .map_err(|e| format!("{}: cannot create: {e}", locks.display()))?;
+        let mut file = fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| format!("{}: cannot open: {e}", path.display()))?;
+        for attempt in 0..5 {
+            match file.try_lock() {
+                Ok(()) => {
+                    let text = format!("{} {}\n", host_name(), std::process::id());
+                    let w = file
+                        .set_len(0)
+                        .and_then(|()| file.rewind())
+                        .and_then(|()| file.write_all(text.as_bytes()))
+                        .and_then(|()| file.flush());
+                    w.map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+                    return Ok(Ok(Self { _file: file }));
+                }
+                Err(fs::TryLockError::WouldBlock) if attempt < 4 => {
+                    std::thread::sleep(std::time::Duration::from_millis(50))
+                }
+                Err(fs::TryLockError::WouldBlock) => break,
+                Err(fs::TryLockError::Error(e)) => {
+                    return Err(format!(
+                        "{}: cannot lock: {e} (the folder must be on a file system with \
+                         locks, e.g. local, NFSv4, or Lustre mounted with flock)",
+                        path.display()
+                    ))
+                }
+            }
+        }
+        let holder = fs::read_to_string(&path).unwrap_or_default();
+        let holder = holder.trim();
+        Ok(Err(if holder.is_empty() {
+            "?".into()
+        } else {
+            holder.into()
+        }))
+    }
+}
+
+/// The holder (`host pid`) of simulation `name`'s lock in `dir`, if a process holds it.
+/// Reads only: takes a shared lock for an instant when the lock file exists.
+pub fn sim_lock_holder(dir: &Path, name: &str) -> Option<String> {
+    let path = sim_lock_path(dir, name);
+    let file = fs::File::open(&path).ok()?;
+    match file.try_lock_shared() {
+        Ok(()) => None,
+        Err(_) => Some(
+            fs::read_to_string(&path)
+                .map(|s| s.trim().to_string())
+                .ok()
+                .filter(|s| !s.is_empty())
+                .unwrap_or_else(|| "?".into()),
+        ),
+    }
+}
+
 /// The files of simulation `name` in `dir`: main HDF5 file, checkpoint.
 pub fn sim_paths(dir: &Path, name: &str) -> (PathBuf, PathBuf) {
     (
@@ -247,6 +359,7 @@ fn remove_sim_files(dir: &Path, name: &str) -> Result<(), String> {
         r.map_err(|e| format!("{}: cannot remove: {e}", p.display()))
     };
     rm(&h5)?;
+    rm(&io::vtkhdf::vtkhdf_path(&h5))?;
     rm(&side)?;
     rm(&ck)?;
     rm(&dir.join(format!(".{name}.h5.tmp")))?;
@@ -291,6 +404,30 @@ fn run_info(name: &str, scene: &SceneConfig) -> RunInfo {
     }
 }
 
+/// Writes the ParaView file (`<name>.vtkhdf`, [`io::vtkhdf`]) of the finished simulation file
+/// `h5`, when it has snapshots with particle arrays (otherwise there is nothing to show).
+pub fn export_paraview(h5: &Path) -> Result<(), String> {
+    let header = io::read_header(h5).map_err(|e| e.to_string())?;
+    let particles = serde_yaml::from_str::<SceneConfig>(&header.info.config_yaml)
+        .map(|c| c.output.particles)
+        .unwrap_or(false);
+    if header.snapshots.is_empty() || !particles {
+        return Ok(());
+    }
+    io::vtkhdf::export(h5)
+        .map(|_| ())
+        .map_err(|e| format!("ParaView file: {e}"))
+}
+
+/// Writes `bytes` to `path` (atomically, see [`crate::io_util::write_atomic_shared`]) unless
+/// the file already holds exactly them.
+fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    if fs::read(path).is_ok_and(|b| b == bytes) {
+        return Ok(());
+    }
+    crate::io_util::write_atomic_shared(path, bytes)
+}
+
 fn remove_if_exists(p: &Path) -> Result<(), String> {
     match fs::remove_file(p) {
         Ok(()) => Ok(()),
@@ -322,6 +459,9 @@ pub fn finished_outcome(
         SimulationFile::open_existing(&h5)
             .and_then(|f| f.consolidate())
             .map_err(|e| e.to_string())?;
+    }
+    if !io::vtkhdf::vtkhdf_path(&h5).exists() {
+        export_paraview(&h5)?;
     }
     remove_if_exists(&ck)?;
     let last = io::read_series(&h5).ok().and_then(|s| s.last().copied());
@@ -472,7 +612,8 @@ fn run_inner(
                 }
                 f.write_main(&rows(&sim), Status::Failed, &msg, "failed")
                     .map_err(e2s)?;
-                f.consolidate().map_err(e2s)?;
+                let h5 = f.consolidate().map_err(e2s)?;
+                export_paraview(&h5)?;
             }
             if let Some(ck) = &ckpt {
                 remove_if_exists(ck)?;
@@ -510,7 +651,8 @@ fn run_inner(
         }
     }
     if let Some(f) = file {
-        f.consolidate().map_err(e2s)?;
+        let h5 = f.consolidate().map_err(e2s)?;
+        export_paraview(&h5)?;
     }
     if let Some(ck) = &ckpt {
         remove_if_exists(ck)?;
@@ -653,7 +795,10 @@ pub fn check_folder(
 
 /// Runs a campaign into `opts.out`: checks the folder, writes `campaign.yaml` and
 /// `manifest.json`, skips finished simulations, resumes interrupted ones from their
-/// checkpoints and runs the others.
+/// checkpoints and runs the others. With `opts.only`, does so for that one simulation,
+/// without taking the folder lock: other processes may run the others at the same time.
+/// Every simulation is run under its [`SimLock`]; one whose lock another process holds is
+/// skipped (`Skipped("running in another process: host pid")`).
 ///
 /// Threads: `T = opts.threads` (0 = all cores) are split over `W = min(T, simulations to
 /// run)` workers, each with its own rayon pool of T / W threads (the first T mod W workers
@@ -667,6 +812,23 @@ pub fn run_campaign(
     progress: &dyn Progress,
 ) -> Result<RunSummary, String> {
     let out = &opts.out;
+    let n = c.simulations.len();
+    if let Some(i) = opts.only {
+        if i >= n {
+            return Err(format!(
+                "simulation index {i}: the campaign {} has {n} simulations (0..={})",
+                c.name,
+                n.saturating_sub(1)
+            ));
+        }
+        if opts.restart {
+            return Err(
+                "--restart cannot be given with --sim: other processes may be running \
+                        the campaign's other simulations in this folder"
+                    .into(),
+            );
+        }
+    }
     let old = check_folder(c, out, opts.restart, opts.extend)?;
     // With --extend, the stop limits the folder's simulations ran under.
     let stored_stop: Vec<_> = if opts.extend && old.is_some() {
@@ -677,26 +839,52 @@ pub fn run_campaign(
         Vec::new()
     };
     fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
-    let _lock = FolderLock::acquire(out)?;
+    // A whole-campaign run holds the folder (one machine); a run of one simulation only
+    // holds that simulation's lock, beside the others.
+    let _lock = match opts.only {
+        None => Some(FolderLock::acquire(out)?),
+        Some(_) => None,
+    };
     if opts.restart {
         let mut names: Vec<String> = c.simulations.iter().map(|s| s.name.clone()).collect();
         if let Some(m) = &old {
             names.extend(m.simulations.iter().map(|s| s.name.clone()));
         }
         for n in &names {
+            if let Err(holder) = SimLock::try_acquire(out, n)? {
+                return Err(format!(
+                    "--restart: simulation {n} is being run by another process ({holder}); \
+                     stop it first"
+                ));
+            }
             remove_sim_files(out, n)?;
         }
         remove_if_exists(&out.join(MANIFEST))?;
     }
-    crate::io_util::write_atomic(&out.join(CAMPAIGN_COPY), source_text.as_bytes())?;
     let manifest = serde_json::to_string_pretty(&Manifest::of(c)).map_err(|e| e.to_string())?;
-    crate::io_util::write_atomic(&out.join(MANIFEST), manifest.as_bytes())?;
+    write_if_changed(&out.join(CAMPAIGN_COPY), source_text.as_bytes())?;
+    write_if_changed(&out.join(MANIFEST), manifest.as_bytes())?;
 
-    let n = c.simulations.len();
+    let selected: Vec<usize> = match opts.only {
+        Some(i) => vec![i],
+        None => (0..n).collect(),
+    };
     let results: Mutex<Vec<Option<SimResult>>> = Mutex::new(vec![None; n]);
+    let mut locks: Vec<Option<SimLock>> = (0..n).map(|_| None).collect();
     let mut todo = Vec::new();
     let mut skipped = Vec::new();
-    for (i, s) in c.simulations.iter().enumerate() {
+    for &i in &selected {
+        let s = &c.simulations[i];
+        let lock = match SimLock::try_acquire(out, &s.name)? {
+            Ok(l) => l,
+            Err(holder) => {
+                skipped.push((
+                    i,
+                    Outcome::Skipped(format!("running in another process: {holder}")),
+                ));
+                continue;
+            }
+        };
         match finished_outcome(out, &s.name)? {
             Some((Outcome::Skipped(m), _))
                 if stored_stop.get(i).is_some_and(|x| *x != s.scene.stop) =>
@@ -710,10 +898,14 @@ pub fn run_campaign(
                 ))
             }
             Some((o, _)) => skipped.push((i, o)),
-            None => todo.push(i),
+            None => {
+                todo.push(i);
+                locks[i] = Some(lock);
+            }
         }
     }
-    progress.begin(n, skipped.len());
+    let locks = Mutex::new(locks);
+    progress.begin(selected.len(), skipped.len());
     for (i, o) in skipped {
         let name = &c.simulations[i].name;
         progress.finish(name, &o, None);
@@ -731,7 +923,7 @@ pub fn run_campaign(
         let handles: Vec<_> = (0..workers)
             .map(|w| {
                 let per = threads / workers + usize::from(w < threads % workers);
-                let (todo, next, results) = (&todo, &next, &results);
+                let (todo, next, results, locks) = (&todo, &next, &results, &locks);
                 scope.spawn(move || -> Result<(), String> {
                     let pool = rayon::ThreadPoolBuilder::new()
                         .num_threads(per)
@@ -747,6 +939,7 @@ pub fn run_campaign(
                         let r =
                             pool.install(|| run_simulation(&s.name, &s.scene, Some(out), progress));
                         results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
+                        drop(locks.lock().unwrap_or_else(|e| e.into_inner())[i].take());
                     }
                 })
             })
@@ -763,11 +956,10 @@ pub fn run_campaign(
     if let Some(e) = pool_error {
         return Err(e);
     }
-    let results = results
-        .into_inner()
-        .unwrap_or_else(|e| e.into_inner())
-        .into_iter()
-        .enumerate()
+    let mut results = results.into_inner().unwrap_or_else(|e| e.into_inner());
+    let results = selected
+        .iter()
+        .map(|&i| (i, results[i].take()))
         .map(|(i, r)| {
             r.unwrap_or_else(|| SimResult {
                 name: c.simulations[i].name.clone(),

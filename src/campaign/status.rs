@@ -1,7 +1,7 @@
 //! The state of every simulation of a campaign folder, read from its files without changing
 //! them (`dembreak status DIR`).
 
-use super::runner::{lock_holder, sim_paths, Manifest};
+use super::runner::{sim_lock_holder, sim_paths, Manifest};
 use crate::io::{self, Status};
 use crate::oedometer::Simulation;
 use std::fmt;
@@ -79,6 +79,8 @@ pub struct SimStatus {
     pub in_stage: Option<StageInProgress>,
     /// Why the checkpoint of an unfinished simulation could not be read, if it could not.
     pub checkpoint_error: Option<String>,
+    /// The process running it (`host pid`, from its lock), while one is.
+    pub holder: Option<String>,
 }
 
 impl fmt::Display for SimStatus {
@@ -102,6 +104,10 @@ impl fmt::Display for SimStatus {
             SimState::Interrupted { checkpoint: false } => {
                 " (no checkpoint: restarts from the beginning)".into()
             }
+            SimState::Running => match &self.holder {
+                Some(h) => format!(" (by {h})"),
+                None => String::new(),
+            },
             _ => String::new(),
         };
         write!(
@@ -136,7 +142,6 @@ impl fmt::Display for SimStatus {
 /// The status of every simulation listed in `<dir>/manifest.json`.
 pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, String> {
     let m = Manifest::read(dir)?;
-    let running = lock_holder(dir).is_some();
     let mut out = Vec::new();
     for s in &m.simulations {
         let (h5, ck) = sim_paths(dir, &s.name);
@@ -150,7 +155,12 @@ pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, String> {
             wall_s: None,
             in_stage: None,
             checkpoint_error: None,
+            holder: sim_lock_holder(dir, &s.name),
         };
+        let running = st.holder.is_some();
+        if running {
+            st.state = SimState::Running;
+        }
         if h5.exists() {
             let header = io::read_header(&h5).map_err(|e| e.to_string())?;
             let series = io::read_series(&h5).map_err(|e| e.to_string())?;
@@ -163,7 +173,7 @@ pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, String> {
             st.state = match header.status {
                 Status::Done => SimState::Done(header.stop_reason),
                 Status::Failed => SimState::Failed(header.status_message),
-                Status::Running if running => SimState::Running,
+                Status::Running | Status::Interrupted if running => SimState::Running,
                 Status::Running | Status::Interrupted => SimState::Interrupted {
                     checkpoint: ck.exists(),
                 },

@@ -19,6 +19,7 @@
 //! the arrays in parallel, write them from one thread.
 
 mod hdf5_out;
+pub mod vtkhdf;
 
 pub use hdf5_out::{
     read_header, read_series, read_snapshot, read_snapshot_file, FileHeader, SimulationFile,

@@ -1,0 +1,156 @@
+//! The ParaView file (`<name>.vtkhdf`, `dembreak::io::vtkhdf`) opened with VTK's own reader
+//! (vtkHDFReader, the one ParaView uses, from the `vtk` package of the project's Python):
+//! one time step per snapshot, the particle points and arrays equal to the HDF5 snapshot's,
+//! the contacts as lines with their normal forces (`scripts/check_vtkhdf.py`). Both ways of
+//! making it: at the end of each simulation of a campaign, and `dembreak export DIR` on the
+//! files of a killed run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+mod pyenv;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_dembreak"));
+    c.env("HDF5_USE_FILE_LOCKING", "FALSE").stdin(Stdio::null());
+    c
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn tmpdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dembreak-paraview-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The tiny campaign (tests/data/tiny-campaign.yaml) cut to its first `n` simulations.
+fn campaign(dir: &Path, criteria: &str) -> PathBuf {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/tiny-campaign.yaml"
+    ))
+    .unwrap()
+    .replace("criteria: [q, fmax]", &format!("criteria: [{criteria}]"))
+    .replace("seeds: [1, 2]", "seeds: [1]");
+    let f = dir.join("c.yaml");
+    std::fs::write(&f, text).unwrap();
+    f
+}
+
+fn check_with_vtk(h5: &Path) -> (bool, String) {
+    let o = pyenv::python()
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/check_vtkhdf.py"
+        ))
+        .arg(h5)
+        .env("HDF5_USE_FILE_LOCKING", "FALSE")
+        .output()
+        .unwrap();
+    (o.status.success(), text(&o))
+}
+
+#[test]
+fn each_finished_simulation_has_a_paraview_file_that_vtk_reads_as_its_snapshots() {
+    let dir = tmpdir("done");
+    let f = campaign(&dir, "q");
+    let o = bin()
+        .args([
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            "o",
+            "--threads",
+            "1",
+            "--log",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let h5 = dir.join("o/q-m3.3-s1.h5");
+    let vtk = dir.join("o/q-m3.3-s1.vtkhdf");
+    assert!(
+        vtk.exists(),
+        "no ParaView file written at the end of the simulation"
+    );
+    let n_snap = dembreak::io::read_header(&h5).unwrap().snapshots.len();
+    assert!(n_snap >= 3, "{n_snap} snapshots");
+    if pyenv::available("h5py, numpy, vtk") {
+        let (ok, out) = check_with_vtk(&h5);
+        println!("{out}");
+        assert!(ok, "check_vtkhdf.py: {out}");
+        assert!(out.contains(&format!("{n_snap} time steps")), "{out}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn export_of_a_killed_run_opens_with_every_finished_snapshot() {
+    let dir = tmpdir("killed");
+    let f = campaign(&dir, "fmax");
+    let mut child = bin()
+        .args([
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            "o",
+            "--threads",
+            "1",
+            "--log",
+        ])
+        .current_dir(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once its second snapshot (1 MPa) is in place and before it finishes.
+    let side = dir.join("o/fmax-m3.3-s1.h5.d");
+    let t0 = Instant::now();
+    while !side.join("snap-0001.h5").exists() && t0.elapsed() < Duration::from_secs(120) {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let finished = child.try_wait().unwrap().is_some();
+    child.kill().ok();
+    child.wait().unwrap();
+    assert!(!finished, "the run finished before it could be killed");
+    std::thread::sleep(Duration::from_millis(100));
+    let h5 = dir.join("o/fmax-m3.3-s1.h5");
+    let header = dembreak::io::read_header(&h5).unwrap();
+    assert_eq!(header.status, dembreak::io::Status::Running);
+    assert!(!header.snapshots.is_empty());
+    let o = bin()
+        .args(["export", "o"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let want = format!("({} time steps)", header.snapshots.len());
+    assert!(text(&o).contains(&want), "{} (want {want})", text(&o));
+    if pyenv::available("h5py, numpy, vtk") {
+        let (ok, out) = check_with_vtk(&h5);
+        println!("{out}");
+        assert!(ok, "check_vtkhdf.py: {out}");
+    }
+    // Nothing to export is an error that names the folder.
+    let o = bin()
+        .args(["export", "."])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("no simulation files"), "{}", text(&o));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -1,0 +1,32 @@
+//! The project's Python for the tests that cross-check files with h5py or VTK: always
+//! `scripts/python`, the virtual environment made by `scripts/setup.sh` (the one place that
+//! defines it is `scripts/venv.sh`). Under CI (`CI=true`) a missing interpreter or module
+//! fails the test; elsewhere the check is skipped with a notice.
+#![allow(dead_code)]
+
+use std::process::Command;
+
+/// A command running the project's Python (`scripts/python ARGS...`).
+pub fn python() -> Command {
+    Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/python"))
+}
+
+/// Whether the project's Python imports `modules` (e.g. `"h5py, numpy"`). When it does not:
+/// panics under CI, prints a notice and returns false elsewhere.
+pub fn available(modules: &str) -> bool {
+    let ok = python()
+        .args(["-c", &format!("import {modules}")])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !ok {
+        let msg = format!(
+            "the project's Python (scripts/python) cannot import {modules}: run bash scripts/setup.sh"
+        );
+        if std::env::var("CI").is_ok_and(|v| v == "true") {
+            panic!("{msg} (required under CI)");
+        }
+        println!("NOTICE: {msg}; skipping this check");
+    }
+    ok
+}
