@@ -4,7 +4,8 @@
 # a temporary folder), then
 #   1. runs tests/data/tiny-campaign.yaml locally, and as a job array of `dembreak slurm`;
 #      the results must be bitwise equal (scripts/compare_runs.py);
-#   2. submits it again into a fresh folder, kills one array task mid-run with scancel,
+#   2. submits it again into a fresh folder, kills one array task mid-run (after 2 of its 3
+#      stages) with scancel,
 #      checks that `dembreak status` calls it interrupted, resubmits that task alone, and
 #      compares again.
 # Stops the daemons it started (by their process ids) at the end.
@@ -120,13 +121,16 @@ say "job array finished ($(( $(date +%s) - t0 )) s)"
 job=$(sbatch --parsable "$W/killed/tiny.sbatch")
 victim=2
 name=$(sed -n "$(( victim + 2 ))p" < <("$BIN" validate "$CAMPAIGN") | awk '{print $1}')
-for _ in $(seq 600); do
-  [ -e "$W/killed/$name.ckpt" ] && break
+# Mid-run: once its 1 MPa snapshot is written (2 of its 3 stages done, checkpoint saved).
+mid=$W/killed/$name.h5.d/snap-0001.h5
+for _ in $(seq 1200); do
+  [ -e "$mid" ] && break
   sleep 0.1
 done
-[ -e "$W/killed/$name.ckpt" ] || fail "task $victim ($name) never wrote a checkpoint"
+[ -e "$mid" ] || fail "task $victim ($name) never reached its 1 MPa snapshot"
+sleep 0.5
 scancel "${job}_${victim}"
-say "scancel ${job}_${victim} ($name) after its first checkpoint"
+say "scancel ${job}_${victim} ($name) after its 1 MPa snapshot"
 for _ in $(seq 300); do
   [ -z "$(squeue -h -j "$job" 2>/dev/null)" ] && break
   sleep 0.2
@@ -141,7 +145,7 @@ esac
 t0=$(date +%s)
 sbatch --wait --array="$victim" "$W/killed/tiny.sbatch" || fail "resubmitted task $victim failed"
 say "task $victim resubmitted and finished ($(( $(date +%s) - t0 )) s)"
-grep -h "resumed from checkpoint" "$W"/killed/slurm-logs/* | sed 's/^/  /' || fail "task $victim did not resume from its checkpoint"
+grep -h "$name: resumed from checkpoint" "$W"/killed/slurm-logs/* | sed 's/^/  /' || fail "task $victim did not resume from its checkpoint"
 "$BIN" status "$W/killed" | sed 's/^/  /'
 "$ROOT/scripts/python" "$ROOT/scripts/compare_runs.py" "$W/local" "$W/killed" | sed 's/^/  /'
 [ "${PIPESTATUS[0]}" -eq 0 ] || fail "the resumed array's results differ from the local run"

@@ -233,6 +233,7 @@ fn a_stage_resumed_between_its_breakage_rounds_equals_the_uninterrupted_stage() 
         wall_s: Some(1.0),
         in_stage: Some(seen.clone()),
         checkpoint_error: None,
+        holder: None,
     }
     .to_string();
     let want = format!(

@@ -70,13 +70,16 @@ pub fn walls_of(s: &Snapshot, radius: f64) -> Walls {
     }
 }
 
+/// The cells of one topology (vertices, lines, ...) of one step: (point indices, count).
+type Cells = Vec<(Vec<i64>, usize)>;
+
 /// One time step's PolyData, flattened.
 #[derive(Default)]
 struct Step {
     points: Vec<f64>,
     verts: Vec<i64>,
     lines: Vec<i64>,
-    polys: Vec<(Vec<i64>, usize)>,
+    polys: Cells,
     pd_f64: Vec<(&'static str, usize, Vec<f64>)>,
     pd_u32: Vec<(&'static str, Vec<u32>)>,
     pd_u64: Vec<(&'static str, Vec<u64>)>,
@@ -214,11 +217,7 @@ fn h5err<'a>(path: &'a Path, what: &'a str) -> impl Fn(hdf5::Error) -> OutputErr
 
 /// Writes a dataset of `rows` x `cols` (`cols` 0: 1-D).
 fn put<T: H5Type>(g: &Group, name: &str, data: &[T], cols: usize) -> hdf5::Result<()> {
-    let rows = if cols == 0 {
-        data.len()
-    } else {
-        data.len() / cols
-    };
+    let rows = data.len().checked_div(cols).unwrap_or(data.len());
     let b = g.new_dataset::<T>();
     let ds = if cols == 0 {
         b.shape([rows]).create(name)?
@@ -290,7 +289,7 @@ fn write_file(file: &File, steps: &[Step], times: &[f64]) -> hdf5::Result<()> {
         .flat_map(|s| s.points.iter().copied())
         .collect();
     put(&root, "Points", &pts, 3)?;
-    let as_cells = |f: fn(&Step) -> Vec<(Vec<i64>, usize)>| steps.iter().map(f).collect::<Vec<_>>();
+    let as_cells = |f: fn(&Step) -> Cells| steps.iter().map(f).collect::<Vec<_>>();
     let verts = as_cells(|s| s.verts.iter().map(|&v| (vec![v], 1)).collect());
     let lines = as_cells(|s| s.lines.chunks(2).map(|c| (c.to_vec(), 2)).collect());
     let polys = as_cells(|s| s.polys.clone());
@@ -425,7 +424,7 @@ pub fn export(h5: &Path) -> Result<(PathBuf, usize)> {
         return Err(OutputError::new(h5, "no snapshot yet: nothing to export"));
     }
     // Time values must increase; fall back to the snapshot numbers if they do not.
-    if times.windows(2).any(|w| !(w[1] > w[0])) {
+    if !times.windows(2).all(|w| w[1] > w[0]) {
         times = header.snapshots.iter().map(|&i| i as f64).collect();
     }
     let dest = vtkhdf_path(h5);
