@@ -14,7 +14,7 @@ pub enum SimState {
     Done(String),
     /// Failed; the message.
     Failed(String),
-    /// Being run by a live dembreak process.
+    /// Being run by a live dembreak process (one holds its lock, `.locks/<name>.lock`).
     Running,
     /// Started but not running now: killed or stopped. `checkpoint` tells whether it resumes
     /// from a checkpoint (false: it restarts from the beginning).
@@ -157,10 +157,9 @@ pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, String> {
             checkpoint_error: None,
             holder: sim_lock_holder(dir, &s.name),
         };
+        // A held lock marks a started simulation as running; one not started yet (no file)
+        // stays pending, also when a process has queued it (holds its lock).
         let running = st.holder.is_some();
-        if running {
-            st.state = SimState::Running;
-        }
         if h5.exists() {
             let header = io::read_header(&h5).map_err(|e| e.to_string())?;
             let series = io::read_series(&h5).map_err(|e| e.to_string())?;
