@@ -92,7 +92,7 @@ def main():
     bar.GetLabelTextProperty().SetColor(0, 0, 0)
 
     label = vtk.vtkTextActor()
-    label.SetInput(f"{a.file.split('/')[-1]}  step {step} of {n}  t = {t:.4g} s  "
+    label.SetInput(f"{a.file.split('/')[-1]}  time step {step} (0..{n - 1})  t = {t:.4g} s  "
                    f"N = {pdata.GetNumberOfPoints()}")
     label.GetTextProperty().SetColor(0, 0, 0)
     label.GetTextProperty().SetFontSize(18)
@@ -102,8 +102,8 @@ def main():
     ren.SetBackground(1, 1, 1)
     for x in (spheres, wa):
         ren.AddActor(x)
-    ren.AddActor2D(bar)
-    ren.AddActor2D(label)
+    ren.AddViewProp(bar)
+    ren.AddViewProp(label)
     cam = ren.GetActiveCamera()
     cam.SetViewUp(0, 0, 1)
     cam.SetPosition(1, -2.2, 0.8)
@@ -122,7 +122,7 @@ def main():
     out.SetFileName(a.png)
     out.SetInputConnection(img.GetOutputPort())
     out.Write()
-    print(f"wrote {a.png}: step {step} of {n}, {pdata.GetNumberOfPoints()} particles")
+    print(f"wrote {a.png}: time step {step} (0..{n - 1}), {pdata.GetNumberOfPoints()} particles")
     return 0
 
 
