@@ -215,10 +215,22 @@ fn h5err<'a>(path: &'a Path, what: &'a str) -> impl Fn(hdf5::Error) -> OutputErr
     move |e| OutputError::new(path, format!("{what}: {e}"))
 }
 
-/// Writes a dataset of `rows` x `cols` (`cols` 0: 1-D).
+/// Writes a dataset of `rows` x `cols` (`cols` 0: 1-D); a non-empty one chunked (about
+/// 256 KiB per chunk) with shuffle and deflate (level 4), which VTK reads as any other.
 fn put<T: H5Type>(g: &Group, name: &str, data: &[T], cols: usize) -> hdf5::Result<()> {
     let rows = data.len().checked_div(cols).unwrap_or(data.len());
-    let b = g.new_dataset::<T>();
+    let mut b = g.new_dataset::<T>();
+    if rows > 0 {
+        let row_bytes = std::mem::size_of::<T>() * cols.max(1);
+        let chunk = rows.clamp(1, (256 * 1024 / row_bytes).max(1));
+        b = if cols == 0 {
+            b.chunk([chunk])
+        } else {
+            b.chunk([chunk, cols])
+        }
+        .shuffle()
+        .deflate(4);
+    }
     let ds = if cols == 0 {
         b.shape([rows]).create(name)?
     } else {
