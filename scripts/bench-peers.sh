@@ -57,8 +57,7 @@ if [ -z "$rounds" ]; then
     if [ "$quick" = 1 ]; then rounds=1; else rounds=3; fi
 fi
 [[ "$rounds" =~ ^[1-9][0-9]*$ ]] || die "--rounds must be a positive integer (got '$rounds')"
-command -v python3 >/dev/null || die "python3 is needed"
-python3 -c 'import numpy' 2>/dev/null || die "python3 numpy is needed (apt-get install python3-numpy)"
+scripts/python -c 'import numpy' 2>/dev/null || die "the project Python with numpy is needed: bash scripts/setup.sh"
 
 # ---------------------------------------------------------------- 1. peer codes and dembreak
 if [ "$install" = 1 ]; then
@@ -99,7 +98,7 @@ if [ ! -e "$packings/dense857.xyzr" ] && [ -e ../shared/peers/common/dense857.xy
     packings=$(cd ../shared/peers/common && pwd)
 fi
 for n in $ns; do
-    python3 scripts/peers/make_inputs.py "$n" "$work" "$packings" >&2 \
+    scripts/python scripts/peers/make_inputs.py "$n" "$work" "$packings" >&2 \
         || die "make_inputs.py $n failed"
 done
 cp scripts/peers/oedometer.lmp scripts/peers/oedometer.lig "$work/"
@@ -107,7 +106,7 @@ cp scripts/peers/oedometer.lmp scripts/peers/oedometer.lig "$work/"
 # LAMMPS' sphere-wall modulus convention, measured on one contact (see oedometer.lmp).
 (cd "$work" && lmp -in "$root/scripts/peers/wallcheck.lmp" -log none > wallcheck.log 2>&1) \
     || die "LAMMPS single-contact check failed: see $work/wallcheck.log"
-wallfac=$(python3 scripts/peers/bench_tool.py wallfac "$work/wallcheck.log")
+wallfac=$(scripts/python scripts/peers/bench_tool.py wallfac "$work/wallcheck.log")
 say "LAMMPS sphere-wall modulus factor (vs E/(2(1-nu^2))): $wallfac"
 
 # ---------------------------------------------------------------- 3. metadata
@@ -125,7 +124,7 @@ BM_RUSTC=$(rustc --version 2>/dev/null || echo "rustc unknown") \
 BM_LAMMPS=${lammps_version:-unknown} BM_LAMMPS_DEB=$(dpkg-query -W -f='${Version}' lammps 2>/dev/null || echo none) \
 BM_LIGGGHTS=${liggghts_version:-unknown} BM_LIGGGHTS_DEB=$(dpkg-query -W -f='${Version}' liggghts 2>/dev/null || echo none) \
 BM_WALLFAC=$wallfac BM_COMMAND=$command_line BM_ROUNDS=$rounds BM_QUICK=$quick BM_NOTE=$note \
-python3 - "$meta" <<'PY'
+scripts/python - "$meta" <<'PY'
 import json, os, sys
 e = os.environ
 json.dump({
@@ -181,9 +180,9 @@ run_one() {  # code N round
             ;;
     esac
     [ "$rc" = 0 ] || { tail -n 20 "$log" >&2; die "$code N = $n round $r exited with status $rc (log: $log)"; }
-    python3 scripts/peers/bench_tool.py parse "$code" "$n" "$r" "$log" "$tf" >> "$raw" \
+    scripts/python scripts/peers/bench_tool.py parse "$code" "$n" "$r" "$log" "$tf" >> "$raw" \
         || die "could not read the result of $code N = $n round $r (log: $log)"
-    python3 -c 'import json,sys; r=json.loads(open(sys.argv[1]).read().splitlines()[-1]); print("bench-peers.sh:   %.3e particle-steps/s, end platen stress %.3f MPa" % (r["particle_steps_per_s"], r["end_stress_pa"]/1e6), file=sys.stderr)' "$raw"
+    scripts/python -c 'import json,sys; r=json.loads(open(sys.argv[1]).read().splitlines()[-1]); print("bench-peers.sh:   %.3e particle-steps/s, end platen stress %.3f MPa" % (r["particle_steps_per_s"], r["end_stress_pa"]/1e6), file=sys.stderr)' "$raw"
 }
 
 for n in $ns; do
@@ -195,14 +194,14 @@ for n in $ns; do
 done
 
 # ---------------------------------------------------------------- 5. report
-BM_LOAD=$(cut -d' ' -f1-3 /proc/loadavg) python3 - "$meta" <<'PY'
+BM_LOAD=$(cut -d' ' -f1-3 /proc/loadavg) scripts/python - "$meta" <<'PY'
 import json, os, sys
 m = json.load(open(sys.argv[1]))
 m["load_end"] = os.environ["BM_LOAD"]
 json.dump(m, open(sys.argv[1], "w"), indent=1)
 PY
 status=0
-python3 scripts/peers/bench_tool.py report "$raw" "$meta" "$out/table.md" "$out/raw.json" || status=$?
+scripts/python scripts/peers/bench_tool.py report "$raw" "$meta" "$out/table.md" "$out/raw.json" || status=$?
 [ "$status" = 0 ] || [ "$status" = 3 ] || die "report failed"
 say "wrote $out/table.md and $out/raw.json (logs in $work)"
 [ "$status" = 0 ] || say "a stress check FAILED (end stresses differ by more than 5 %)"

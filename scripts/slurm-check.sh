@@ -113,6 +113,8 @@ t0=$(date +%s)
 sbatch --wait "$W/array/tiny.sbatch" || fail "sbatch --wait: $(cat "$W"/array/slurm-logs/* | tail -5)"
 say "job array finished ($(( $(date +%s) - t0 )) s)"
 "$BIN" status "$W/array" | sed 's/^/  /'
+"$BIN" summary "$W/array" >"$W/summary.txt" 2>&1 || fail "dembreak summary on the array's folder: $(tail -3 "$W/summary.txt")"
+say "dembreak summary on the array's folder: $(wc -l <"$W/summary.txt") lines"
 "$ROOT/scripts/python" "$ROOT/scripts/compare_runs.py" "$W/local" "$W/array" | sed 's/^/  /'
 [ "${PIPESTATUS[0]}" -eq 0 ] || fail "the job array's results differ from the local run"
 
