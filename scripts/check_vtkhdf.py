@@ -49,6 +49,9 @@ def main():
     if n_steps != len(want):
         problems.append(f"{n_steps} time steps for {len(want)} snapshots")
     times = r.GetOutputInformation(0).Get(vtk.vtkStreamingDemandDrivenPipeline.TIME_STEPS())
+    if times is None:  # a single time step is not announced as a time series
+        with h5py.File(path, "r") as v:
+            times = list(v["VTKHDF/Steps/Values"][:])
     for k, w in enumerate(want[:n_steps]):
         r.SetStep(k)
         r.Update()

@@ -122,6 +122,8 @@ fn export_of_a_killed_run_opens_with_every_finished_snapshot() {
         }
         std::thread::sleep(Duration::from_millis(20));
     }
+    // The main file refers to a snapshot just after its file is renamed into place.
+    std::thread::sleep(Duration::from_millis(300));
     let finished = child.try_wait().unwrap().is_some();
     child.kill().ok();
     child.wait().unwrap();
@@ -130,7 +132,11 @@ fn export_of_a_killed_run_opens_with_every_finished_snapshot() {
     let h5 = dir.join("o/fmax-m3.3-s1.h5");
     let header = dembreak::io::read_header(&h5).unwrap();
     assert_eq!(header.status, dembreak::io::Status::Running);
-    assert!(!header.snapshots.is_empty());
+    assert_eq!(
+        header.snapshots,
+        vec![0, 1],
+        "killed between the 1 MPa and the last snapshot"
+    );
     let o = bin()
         .args(["export", "o"])
         .current_dir(&dir)
