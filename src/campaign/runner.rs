@@ -318,14 +318,15 @@ impl SimLock {
     }
 }
 
-/// The holder (`host pid`) of simulation `name`'s lock in `dir`, if a process holds it.
-/// Reads only: takes a shared lock for an instant when the lock file exists.
+/// The holder (`host pid`) of simulation `name`'s lock in `dir`, if a process holds it
+/// (None also where the file system has no locks). Reads only: takes a shared lock for an
+/// instant when the lock file exists.
 pub fn sim_lock_holder(dir: &Path, name: &str) -> Option<String> {
     let path = sim_lock_path(dir, name);
     let file = fs::File::open(&path).ok()?;
     match file.try_lock_shared() {
-        Ok(()) => None,
-        Err(_) => Some(
+        Ok(()) | Err(fs::TryLockError::Error(_)) => None,
+        Err(fs::TryLockError::WouldBlock) => Some(
             fs::read_to_string(&path)
                 .map(|s| s.trim().to_string())
                 .ok()
