@@ -282,6 +282,7 @@ fn bad_campaigns_are_rejected_before_anything_is_written() {
             }
             assert!(!dir.join("out").exists(), "{tag}: out dir written");
             assert!(!dir.join("results").exists(), "{tag}: results/ written");
+            assert!(!dir.join("runs").exists(), "{tag}: runs/ written");
         }
     }
     // And a good one validates, listing its simulations, still writing nothing.
