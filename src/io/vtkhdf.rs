@@ -40,10 +40,11 @@ pub const KIND_WALL_CONTACT: u8 = 2;
 /// `kind` of a point or polygon: a wall (the platen outlines).
 pub const KIND_WALL: u8 = 3;
 
-/// Wall positions at a snapshot, derived from the HDF5 file: the bottom platen is the plane
-/// z = 0 (fixed), the top platen at z = H = V_s (1 + e) / A (the void ratio's definition,
-/// with the solid volume V_s of the particles and the cylinder's cross-section A), the
-/// cylinder of the scene's radius about the z axis.
+/// Wall positions at a snapshot, from the HDF5 file: the bottom platen is the plane z = 0
+/// (fixed), the top platen at z = H, the snapshot's `height` attribute, the cylinder of the
+/// snapshot's `cylinder_radius` about the z axis. Files written before those attributes
+/// existed give H = V_s (1 + e) / A from their void ratio (then the nominal one, V_s the sum of
+/// sphere volumes, A the cross-section) and the scene's radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Walls {
     /// z of the bottom platen, m.
@@ -54,18 +55,28 @@ pub struct Walls {
     pub radius: f64,
 }
 
-/// The walls of snapshot `s` of a scene with cylinder radius `radius`.
+/// The walls of snapshot `s` of a scene with cylinder radius `radius` (used when the
+/// snapshot does not record its own).
 pub fn walls_of(s: &Snapshot, radius: f64) -> Walls {
-    let vs: f64 = s
-        .particles
-        .radius
-        .iter()
-        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
-        .sum();
-    let area = std::f64::consts::PI * radius * radius;
+    let radius = if s.cylinder_radius.is_finite() {
+        s.cylinder_radius
+    } else {
+        radius
+    };
+    let top_z = if s.height.is_finite() {
+        s.height
+    } else {
+        let vs: f64 = s
+            .particles
+            .radius
+            .iter()
+            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r * r * r)
+            .sum();
+        vs * (1.0 + s.void_ratio) / (std::f64::consts::PI * radius * radius)
+    };
     Walls {
         bottom_z: 0.0,
-        top_z: vs * (1.0 + s.void_ratio) / area,
+        top_z,
         radius,
     }
 }
