@@ -83,7 +83,14 @@ fn power_law_gives_slope_half_and_unit_r2() {
 /// a leftover top class of `n_top` unbroken grains (off the line), then n_k = round(c 2^(k D /
 /// 3)) for k = 1..=k_line, then an under-filled fine tail whose counts fall by a factor 3 per
 /// class for `tail` classes. Returns (class diameters in m, counts), coarsest first.
-fn crushed_psd(d0: f64, n_top: u64, c: f64, dim: f64, k_line: u32, tail: u32) -> (Vec<f64>, Vec<u64>) {
+fn crushed_psd(
+    d0: f64,
+    n_top: u64,
+    c: f64,
+    dim: f64,
+    k_line: u32,
+    tail: u32,
+) -> (Vec<f64>, Vec<u64>) {
     let dk = |k: u32| d0 * (-(k as f64) / 3.0).exp2();
     let (mut d, mut n) = (vec![d0], vec![n_top]);
     for k in 1..=k_line {
@@ -242,7 +249,10 @@ fn yield_stress_does_not_move_when_the_curve_goes_on() {
     let sy = 5e6;
     let sigma = stages(320);
     let truncated = |e: &[f64], factor: f64| {
-        let n = sigma.iter().filter(|&&s| s <= factor * sy * (1.0 + 1e-12)).count();
+        let n = sigma
+            .iter()
+            .filter(|&&s| s <= factor * sy * (1.0 + 1e-12))
+            .count();
         yield_point(&sigma[..n], &e[..n]).unwrap()
     };
     for w in [0.03, 0.05, 0.1] {
@@ -256,7 +266,9 @@ fn yield_stress_does_not_move_when_the_curve_goes_on() {
             found[3].sigma_y * 1e-6
         );
         // Past twice the yield, further stages leave it exactly where it was.
-        assert!(found[1..].iter().all(|y| y.span_reached && y.sigma_y == found[3].sigma_y));
+        assert!(found[1..]
+            .iter()
+            .all(|y| y.span_reached && y.sigma_y == found[3].sigma_y));
         // Within 10 % of the meeting point of the two straight lines up to a knee of 0.05;
         // a broader knee puts it earlier, inside the knee.
         if w <= 0.05 {
@@ -275,7 +287,13 @@ fn yield_stress_does_not_move_when_the_curve_goes_on() {
     let bent: Vec<f64> = sigma
         .iter()
         .zip(&e)
-        .map(|(&s, &v)| if s > 4.0 * sy { v * (s / (4.0 * sy)).powf(-0.3) } else { v })
+        .map(|(&s, &v)| {
+            if s > 4.0 * sy {
+                v * (s / (4.0 * sy)).powf(-0.3)
+            } else {
+                v
+            }
+        })
         .collect();
     assert_eq!(yield_point(&sigma, &bent).unwrap().sigma_y, y8);
 }

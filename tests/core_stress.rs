@@ -193,7 +193,10 @@ fn the_stress_the_run_uses_is_the_tested_contact_sum() {
     let loads = w.particle_loads();
     let cs = contact_snapshot(&sim);
     let slot: std::collections::HashMap<i64, usize> =
-        p.id.iter().enumerate().map(|(k, &id)| (id as i64, k)).collect();
+        p.id.iter()
+            .enumerate()
+            .map(|(k, &id)| (id as i64, k))
+            .collect();
     let mut contacts: Vec<Vec<(Vec3, Vec3)>> = vec![Vec::new(); p.len()];
     for (k, pr) in cs.pair.iter().enumerate() {
         let i = slot[&pr[0]];
@@ -215,13 +218,13 @@ fn the_stress_the_run_uses_is_the_tested_contact_sum() {
         }
     }
     let (mut worst, mut scale_) = (0.0f64, 0.0f64);
-    for i in 0..p.len() {
-        let want = stress_from_contacts(p.position[i], p.radius[i], &contacts[i]);
-        for k in 0..6 {
-            worst = worst.max((loads.stress[i][k] - want[k]).abs());
-            scale_ = scale_.max(want[k].abs());
+    for (i, list) in contacts.iter().enumerate() {
+        let want = stress_from_contacts(p.position[i], p.radius[i], list);
+        for (got, want) in loads.stress[i].iter().zip(want) {
+            worst = worst.max((got - want).abs());
+            scale_ = scale_.max(want.abs());
         }
-        assert_eq!(loads.coordination[i] as usize, contacts[i].len());
+        assert_eq!(loads.coordination[i] as usize, list.len());
     }
     println!("largest difference {worst:.3e} Pa of stresses up to {scale_:.3e} Pa");
     assert!(scale_ > 1e6, "no load");

@@ -385,7 +385,11 @@ fn snapshots_hold_what_recomputes_the_void_ratio() {
     let rc = s.cylinder_radius;
     assert_eq!(rc, 0.5 * sim.config.sample.cylinder_diameter);
     let cell = std::f64::consts::PI * rc * rc * s.height;
-    let vs: f64 = p.radius.iter().map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)).sum();
+    let vs: f64 = p
+        .radius
+        .iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        .sum();
     let e_nominal = (cell - vs) / vs;
     assert!((e_nominal / s.void_ratio_nominal - 1.0).abs() < 1e-12);
     // The net value from the snapshot's particles and its list of contacts (the pairs that

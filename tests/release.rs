@@ -245,7 +245,10 @@ fn paper_release_applies_the_full_overlap_force_with_a_stable_step() {
     let e_before = sim.world.particles.kinetic_energy_integrated() + sim.world.elastic_energy();
     let h_before = platen_gap(&sim.world);
     sim.break_particles(&first);
-    assert!(sim.world.release.is_empty(), "the paper's release holds nothing back");
+    assert!(
+        sim.world.release.is_empty(),
+        "the paper's release holds nothing back"
+    );
     // The sibling contact at its initial overlap: Hertz energy, and the critical step of its
     // tangent stiffness k = (3/2) (4/3) E* sqrt(R* delta) with the integrated masses.
     let w = &sim.world;

@@ -427,10 +427,7 @@ pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, 
         }
     });
     let cand = &classes[..=peak];
-    let populated = classes
-        .iter()
-        .filter(|c| c.1 >= FRACTAL_MIN_COUNT)
-        .count();
+    let populated = classes.iter().filter(|c| c.1 >= FRACTAL_MIN_COUNT).count();
     if populated < FRACTAL_MIN_CLASSES {
         return Err(format!(
             "fewer than {FRACTAL_MIN_CLASSES} size classes hold >= {FRACTAL_MIN_COUNT} particles"
@@ -440,9 +437,7 @@ pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, 
     for a in 0..cand.len() {
         for b in a + FRACTAL_MIN_CLASSES - 1..cand.len() {
             let run = &cand[a..=b];
-            let adjacent = run
-                .windows(2)
-                .all(|w| index(w[1].0) == index(w[0].0) + 1);
+            let adjacent = run.windows(2).all(|w| index(w[1].0) == index(w[0].0) + 1);
             if !adjacent || run.iter().any(|c| c.1 < FRACTAL_MIN_COUNT) {
                 continue;
             }

@@ -40,9 +40,9 @@ impl StressSum {
     /// the particle (N).
     #[inline]
     pub fn add(&mut self, b: Vec3, f: Vec3) {
-        for a in 0..3 {
-            for c in 0..3 {
-                self.s[a][c] += b[a] * f[c];
+        for (row, ba) in self.s.iter_mut().zip(b) {
+            for (x, fc) in row.iter_mut().zip(f) {
+                *x += ba * fc;
             }
         }
     }

@@ -247,7 +247,12 @@ fn write_series(file: &File, rows: &[SeriesRow]) -> hdf5::Result<()> {
     let icol = |f: fn(&SeriesRow) -> u64| rows.iter().map(f).collect::<Vec<u64>>();
     put_1d(&g, "sigma_v", &col(|r| r.sigma_v), "Pa")?;
     put_1d(&g, "void_ratio", &col(|r| r.void_ratio), "1")?;
-    put_1d(&g, "void_ratio_nominal", &col(|r| r.void_ratio_nominal), "1")?;
+    put_1d(
+        &g,
+        "void_ratio_nominal",
+        &col(|r| r.void_ratio_nominal),
+        "1",
+    )?;
     let eq: Vec<u8> = rows.iter().map(|r| u8::from(r.equilibrium)).collect();
     put_1d(&g, "equilibrium", &eq, "1")?;
     put_1d(&g, "axial_strain", &col(|r| r.axial_strain), "1")?;

@@ -621,7 +621,9 @@ impl Simulation {
                 equilibrium = eq == Equilibrium::Reached;
                 break;
             }
-            prog.ke_before = prog.ke_before.max(self.world.particles.kinetic_energy_integrated());
+            prog.ke_before = prog
+                .ke_before
+                .max(self.world.particles.kinetic_energy_integrated());
             self.break_particles(&broken);
             let sep = self.config.breakage.separation_steps;
             let mut done = 0;
@@ -629,7 +631,9 @@ impl Simulation {
                 let n = 100.min(sep - done);
                 self.servo_steps(n)?;
                 done += n;
-                prog.ke_peak = prog.ke_peak.max(self.world.particles.kinetic_energy_integrated());
+                prog.ke_peak = prog
+                    .ke_peak
+                    .max(self.world.particles.kinetic_energy_integrated());
             }
             prog.rounds += 1;
             // The particle-count and time-step limits end the stage at once (recorded
