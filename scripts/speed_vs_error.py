@@ -168,9 +168,13 @@ def main():
     if not os.path.exists(summary_path):
         sys.exit(f"{summary_path} missing: run `dembreak summary {d} --json > {summary_path}`")
     summary = {s["name"]: s for s in json.load(open(summary_path))}
-    runs = {}  # (variant, seed) -> record
+    runs_all = {}  # (criterion, variant, seed) -> record
     variants = []
+    criteria = []
     for sim in manifest["simulations"]:
+        crit = sim.get("criterion", "")
+        if crit not in criteria:
+            criteria.append(crit)
         v = sim.get("variant")
         if v is None:
             sys.exit(f"{sim['name']}: the campaign has no variants")
@@ -179,14 +183,14 @@ def main():
         s = summary.get(sim["name"])
         path = os.path.join(d, sim["file"])
         if s is None or s.get("status") != "done" or not os.path.exists(path):
-            runs[(v, sim["seed"])] = {
+            runs_all[(crit, v, sim["seed"])] = {
                 "name": sim["name"],
                 "status": s.get("status") if s else "missing",
                 "stop_reason": s.get("stop_reason") if s else None,
             }
             continue
         ser = series(path)
-        runs[(v, sim["seed"])] = {
+        runs_all[(crit, v, sim["seed"])] = {
             "name": sim["name"],
             "status": "done",
             "stop_reason": s.get("stop_reason"),
@@ -198,12 +202,29 @@ def main():
             "D": s.get("fractal_dimension"),
             "N": s.get("n_particles"),
             "final_stress": s.get("final_stress_pa"),
+            "psd": snapshot_psd(path),
         }
     if a.reference not in variants:
         sys.exit(f"no variant labelled {a.reference!r}: labels are {variants}")
+    all_lines = []
+    all_json = {}
+    plot_data = None
+    for crit in criteria:
+        runs = {(v, sd): r for (c, v, sd), r in runs_all.items() if c == crit}
+        lines, js, pd = analyse(runs, variants, a.reference, manifest["name"], crit,
+                                len(criteria) > 1)
+        all_lines += lines
+        all_json[crit] = js
+        if plot_data is None:
+            plot_data = pd
+    write_outputs(d, a.reference, all_lines, all_json, plot_data, criteria)
+
+
+def analyse(runs, variants, reference, name, crit, several):
+    """Tables of one criterion: (markdown lines, JSON record, data of the plot)."""
     seeds = sorted({k[1] for k in runs})
-    ref_done = {sd: runs[(a.reference, sd)] for sd in seeds
-                if runs.get((a.reference, sd), {}).get("status") == "done"}
+    ref_done = {sd: runs[(reference, sd)] for sd in seeds
+                if runs.get((reference, sd), {}).get("status") == "done"}
     rows = []
     for v in variants:
         per_seed = []
@@ -218,9 +239,18 @@ def main():
             ref = ref_done.get(sd)
             if ref is None:
                 continue
+            k = min(len(ref["series"]["steps"]), len(r["series"]["steps"]))
+            ref_k = particle_steps(ref["series"], k)
+            var_k = particle_steps(r["series"], k)
             per_seed.append({
                 "seed": sd,
                 "speedup_cost": ref["particle_steps"] / r["particle_steps"],
+                "speedup_cost_common": ref_k / var_k if var_k > 0 else float("nan"),
+                "speedup_wall_common": (float(ref["series"]["wall_s"][k - 1])
+                                        / float(r["series"]["wall_s"][k - 1])) if k > 0 else float("nan"),
+                "common_stress_mpa": float(min(ref["series"]["sigma_v"][k - 1],
+                                               r["series"]["sigma_v"][k - 1])) / 1e6 if k > 0 else float("nan"),
+                "psd_error": psd_error(ref["psd"], r["psd"]),
                 "speedup_wall": (ref["wall_s"] / r["wall_s"]) if r["wall_s"] else float("nan"),
                 "e_error": e_error(ref["series"], r["series"]),
                 "yield_error": rel(r["yield"], ref["yield"]),
@@ -234,8 +264,9 @@ def main():
                 "particle_steps": r["particle_steps"],
             })
         row = {"variant": v, "seeds": len(per_seed), "failed": failed, "per_seed": per_seed}
-        for k in ["speedup_cost", "speedup_wall", "yield_mpa", "final_n", "wall_s"] + [
-                m[0] for m in METRICS]:
+        for k in ["speedup_cost", "speedup_wall", "speedup_cost_common", "speedup_wall_common",
+                  "common_stress_mpa", "final_stress_mpa", "yield_mpa", "final_n",
+                  "wall_s"] + [m[0] for m in METRICS]:
             row[k] = fmean([p[k] for p in per_seed])
         row["e_error_max"] = max([p["e_error"] for p in per_seed], default=float("nan"))
         row["done_runs"] = [runs[(v, sd)] for sd in seeds
@@ -249,6 +280,8 @@ def main():
         "ncl_error": spread([r["ncl"] for r in refs]),
         "d_error": spread([r["D"] for r in refs], absolute=True),
         "n_error": spread([r["N"] for r in refs]),
+        "psd_error": fmean([psd_error(r1["psd"], r2["psd"])
+                            for i, r1 in enumerate(refs) for r2 in refs[i + 1:]]),
     }
     # Systematic differences: means over the seeds.
     ref_runs = list(ref_done.values())
@@ -286,9 +319,9 @@ def main():
         r["pareto"] = r["variant"] in front
 
     lines = [
-        f"# Speed against error: {manifest['name']}",
+        f"# Speed against error: {name}" + (f", criterion {crit}" if several else ""),
         "",
-        f"Reference: `{a.reference}`; seeds {', '.join(str(s) for s in seeds)}; "
+        f"Reference: `{reference}`; seeds {', '.join(str(s) for s in seeds)}; "
         f"{len(ref_done)} reference runs finished. Each error is the mean over the seeds of "
         "the variant against the reference of the same seed (definitions: "
         "scripts/speed_vs_error.py). `*` marks the Pareto front (speed-up by cost against "
@@ -296,17 +329,20 @@ def main():
         "",
         "### Paired errors (variant against the reference of the same seed, mean over seeds)",
         "",
-        "| variant | seeds | speed-up (cost) | speed-up (wall) | max e error (worst seed) | "
-        + " | ".join(m[1] for m in METRICS[1:]) + " | yield (MPa) | final N | failed |",
-        "|---|---|---|---|---|" + "---|" * (len(METRICS) - 1) + "---|---|---|",
+        "| variant | seeds | speed-up (cost) | speed-up (wall) | to common stress: cost, wall (MPa) | max e error (worst seed) | "
+        + " | ".join(m[1] for m in METRICS[1:]) + " | final stress (MPa) | yield (MPa) | final N | failed |",
+        "|---|---|---|---|---|---|" + "---|" * (len(METRICS) - 1) + "---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['variant']}{' *' if r['pareto'] else ''} | {r['seeds']} | "
             f"{fmt(r['speedup_cost'], 'x')} | {fmt(r['speedup_wall'], 'x')} | "
+            f"{fmt(r['speedup_cost_common'], 'x')}, {fmt(r['speedup_wall_common'], 'x')} "
+            f"({fmt(r['common_stress_mpa'], 'num')}) | "
             f"{fmt(r['e_error'])} ({fmt(r['e_error_max'])}) | "
             + " | ".join(fmt(r[m[0]], m[2]) for m in METRICS[1:])
-            + f" | {fmt(r['yield_mpa'], 'num')} | {fmt(r['final_n'], 'num')} | "
+            + f" | {fmt(r['final_stress_mpa'], 'num')} | {fmt(r['yield_mpa'], 'num')} | "
+            f"{fmt(r['final_n'], 'num')} | "
             f"{'; '.join(r['failed']) or ''} |")
 
     def sd_cell(r, key, kind):
@@ -331,13 +367,21 @@ def main():
         + " (e: mean pairwise max e difference between seeds).",
         "",
     ]
+    js = {"seeds": seeds, "noise": noise, "rows": rows}
+    return lines, js, (rows, pts, front, noise)
+
+
+def write_outputs(d, reference, lines, js, plot_data, criteria):
     with open(os.path.join(d, "table.md"), "w") as f:
         f.write("\n".join(lines))
     with open(os.path.join(d, "table.json"), "w") as f:
-        json.dump({"reference": a.reference, "seeds": seeds, "noise": noise, "rows": rows},
-                  f, indent=1, default=lambda x: None)
+        if len(criteria) == 1:
+            doc = {"reference": reference, **js[criteria[0]]}
+        else:
+            doc = {"reference": reference, "criteria": js}
+        json.dump(doc, f, indent=1, default=lambda x: None)
     print("\n".join(lines))
-
+    rows, pts, front, noise = plot_data
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

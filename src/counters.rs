@@ -1,6 +1,12 @@
 //! Wall-clock timing of each pipeline stage, in the manner of a physics engine's
 //! performance counters. Counting is cheap (two `Instant::now()` per stage per step)
 //! and can be switched off entirely.
+//!
+//! Two levels: the stages of one step ([`Counters::integrate`], `neighbour_rebuild`,
+//! `pair_forces`, `gather`), and the phases of a loading stage of the oedometer procedure
+//! (`equilibrate`, `separation`, `breakage_check`, `fragmentation`, `output`), which contain
+//! the steps they run: a rebuild during a separation phase counts in both
+//! `neighbour_rebuild` and `separation`. The phase timers are disjoint from each other.
 
 use std::time::{Duration, Instant};
 
@@ -34,10 +40,24 @@ pub struct Counters {
     /// Per-particle pass after the pair forces: wall contacts, body forces, damping and the
     /// second half kick (the pair forces are added to the particles by the pair pass).
     pub gather: Timer,
+    /// Servo steps to equilibrium, with their equilibrium checks (oedometer stages).
+    pub equilibrate: Timer,
+    /// Separation steps after a breakage (`breakage.separation_steps`, oedometer stages).
+    pub separation: Timer,
+    /// Breakage checks: particle stress tensors, principal stresses, criterion against
+    /// strength.
+    pub breakage_check: Timer,
+    /// Replacement of the broken grains by their fragments (strengths, sibling releases,
+    /// the new particle set).
+    pub fragmentation: Timer,
+    /// Output of a stage (snapshots, records, checkpoints), timed by whoever writes it.
+    pub output: Timer,
     /// Number of neighbour-list rebuilds.
     pub rebuilds: u64,
     /// Number of steps.
     pub steps: u64,
+    /// Sum over the steps of the number of particles stepped (particle-steps).
+    pub particle_steps: u64,
 }
 
 impl Counters {
@@ -53,6 +73,23 @@ impl Counters {
             r
         } else {
             f()
+        }
+    }
+
+    /// The current instant when timing is enabled (to pass to [`Counters::add_since`]).
+    #[inline]
+    pub fn start(&self) -> Option<Instant> {
+        self.enabled.then(Instant::now)
+    }
+
+    /// Adds the time since `t0` (from [`Counters::start`]; nothing when `None`) to the timer
+    /// chosen by `pick`.
+    #[inline]
+    pub fn add_since(&mut self, t0: Option<Instant>, pick: fn(&mut Counters) -> &mut Timer) {
+        if let Some(t0) = t0 {
+            let t = pick(self);
+            t.total += t0.elapsed();
+            t.calls += 1;
         }
     }
 

@@ -99,7 +99,8 @@ struct BenchArgs {
     /// Scenes: a (857 spheres), b (20 000 spheres), c (polydisperse 16:1), d (polydisperse
     /// 32:1), nN (generated lattice box of N spheres, e.g. n1e4), all (a,b,c), scaling
     /// (n1e3,n1e4,n1e5), sizes (b,n1e4,c,d), or a list `a,c` [default: all; with --memory
-    /// scaling; with --features a].
+    /// scaling; with --features a]; or `crush` alone: the crushing benchmark (stages with
+    /// breakage from data/checkpoints/crush.ckpt, one thread unless --threads-list).
     #[arg(long)]
     scene: Option<String>,
     /// Thread counts, comma-separated (default: 1 and the number of cores).
@@ -138,9 +139,25 @@ struct BenchArgs {
     /// Instead of timing, regenerate a packing (only `poly16`) and write it to --out-dir.
     #[arg(long, value_name = "NAME")]
     make_packing: Option<String>,
-    /// Directory the generated packing is written to (default: data/packings of the source tree).
+    /// Directory the generated packing is written to (default: data/packings of the source
+    /// tree; for --make-checkpoint data/checkpoints).
     #[arg(long)]
     out_dir: Option<PathBuf>,
+    /// Instead of timing, regenerate the crushing benchmark's checkpoint (only `crush`) and
+    /// write it to --out-dir.
+    #[arg(long, value_name = "NAME")]
+    make_checkpoint: Option<String>,
+    /// Crushing benchmark (--scene crush): a scene setting applied to the stored state,
+    /// KEY=VALUE (numerics.*, loading.*, breakage.separation_steps, breakage.release.*),
+    /// repeatable, e.g. --set numerics.fines_inertia_diameter=0.5e-3.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Crushing benchmark: stages to run from the checkpoint [default: 8].
+    #[arg(long)]
+    stages: Option<u32>,
+    /// Crushing benchmark: the checkpoint to start from [default: data/checkpoints/crush.ckpt].
+    #[arg(long, value_name = "FILE")]
+    checkpoint: Option<PathBuf>,
 }
 
 fn one_scene(list: &str) -> Result<Scene, String> {
@@ -184,6 +201,23 @@ fn bench_cmd(a: BenchArgs) -> Result<(), String> {
     }
     let args: Vec<String> = std::env::args().collect();
     let command = args.join(" ");
+    if let Some(name) = a.make_checkpoint {
+        if name != "crush" {
+            return Err(format!(
+                "--make-checkpoint {name}: only crush can be generated"
+            ));
+        }
+        let t0 = std::time::Instant::now();
+        let dir = a.out_dir.unwrap_or_else(bench::checkpoint_dir);
+        let path = bench::make_crush_checkpoint(&dir, |l| {
+            eprintln!("[{:7.1} s] {l}", t0.elapsed().as_secs_f64())
+        })?;
+        eprintln!("wrote {}", path.display());
+        return Ok(());
+    }
+    if a.scene.as_deref().map(str::trim) == Some("crush") {
+        return crush_cmd(a, &command);
+    }
     if let Some(key) = a.memory_child {
         let p = bench::memory_child(one_scene(&key)?, a.steps.unwrap_or(100))?;
         println!("{}", serde_json::to_string(&p).expect("serialisable point"));
@@ -309,6 +343,48 @@ fn bench_cmd(a: BenchArgs) -> Result<(), String> {
     write_json_out(
         &a.json_out,
         serde_json::json!({"command": command, "results": report.results}),
+    )
+}
+
+/// `dembreak bench --scene crush`: the crushing benchmark at each thread count.
+fn crush_cmd(a: BenchArgs, command: &str) -> Result<(), String> {
+    let settings = a
+        .set
+        .iter()
+        .map(|s| bench::parse_setting(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    let threads = a.threads_list.unwrap_or_else(|| vec![1]);
+    if threads.contains(&0) {
+        return Err("--threads-list: thread counts must be >= 1".into());
+    }
+    let mut results = Vec::new();
+    for &t in &threads {
+        let mut opts = bench::CrushOptions {
+            threads: t,
+            settings: settings.clone(),
+            ..bench::CrushOptions::default()
+        };
+        if let Some(n) = a.stages {
+            opts.stages = n;
+        }
+        if let Some(c) = &a.checkpoint {
+            opts.checkpoint = c.clone();
+        }
+        let r = bench::run_crush(&opts, |l| eprintln!("{l}"))?;
+        if a.json {
+            println!(
+                "{}",
+                serde_json::to_string(&r).expect("serialisable result")
+            );
+            eprint!("{}", bench::crush_table(&r));
+        } else {
+            print!("{}", bench::crush_table(&r));
+        }
+        results.push(r);
+    }
+    write_json_out(
+        &a.json_out,
+        serde_json::json!({"command": command, "crush": results}),
     )
 }
 

@@ -347,3 +347,61 @@ fn rounds_spreads_fits_and_memory_probe() {
         "{t}"
     );
 }
+
+#[test]
+fn the_crushing_benchmark_starts_from_its_shipped_checkpoint_and_accounts_for_its_time() {
+    // The shipped state is the benchmark's scene after the stage of the start target.
+    let opts = bench::CrushOptions {
+        stages: 1,
+        ..bench::CrushOptions::default()
+    };
+    let sim = dembreak::oedometer::Simulation::load_checkpoint(&opts.checkpoint).unwrap();
+    let mut cfg = bench::crush_config();
+    cfg.stop = sim.config.stop.clone();
+    assert_eq!(sim.config, cfg);
+    assert!((sim.recorded_target() / bench::CRUSH_START_TARGET - 1.0).abs() < 1e-12);
+    assert!(sim.stage.is_none() && sim.stop.is_none());
+    assert!(sim.world.particles.len() > 857, "fragments present");
+    // One stage on one and on two threads: the same mechanics, and the phases add up.
+    let one = bench::run_crush(&opts, |_| {}).unwrap();
+    let two = bench::run_crush(
+        &bench::CrushOptions {
+            threads: 2,
+            ..opts.clone()
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(one.fingerprint, two.fingerprint);
+    for r in [&one, &two] {
+        assert_eq!(r.stages, 1);
+        assert!((r.end_target_pa - r.start_target_pa - 125e3).abs() < 1e-6);
+        assert!(r.steps > 0 && r.particle_steps >= r.steps * r.particles_start as u64);
+        let ph = &r.phases;
+        let inside = ph.equilibrate_s + ph.separation_s;
+        assert!(ph.neighbour_rebuild_s + ph.pair_forces_s + ph.integrate_gather_s <= inside);
+        assert!(
+            ph.other_s >= -1e-6 && ph.other_s < 0.1 * r.wall_s + 0.05,
+            "{ph:?}"
+        );
+        assert!(r.particle_steps_per_s > 0.0);
+        assert_eq!(r.particles_end, r.particles_start + r.breakages as usize);
+    }
+    // A setting applies to the stored state: fines scaling above the smallest grain raises dt.
+    let scaled = bench::run_crush(
+        &bench::CrushOptions {
+            settings: vec![bench::parse_setting("numerics.fines_inertia_diameter=1.9e-3").unwrap()],
+            ..opts.clone()
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert!(
+        scaled.dt_start_s > one.dt_start_s * 1.001,
+        "{} {}",
+        scaled.dt_start_s,
+        one.dt_start_s
+    );
+    assert!(bench::parse_setting("sample.n_particles=10").is_err());
+    assert!(bench::parse_setting("numerics.dt_safety").is_err());
+}

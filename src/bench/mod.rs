@@ -21,10 +21,12 @@ use crate::scenes;
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
+mod crush;
 mod features;
 mod memory;
 mod rounds;
 
+pub use crush::*;
 pub use features::*;
 pub use memory::*;
 pub use rounds::*;

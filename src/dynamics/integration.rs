@@ -31,6 +31,15 @@ pub struct IntegrationParameters {
     /// r_i + r_j + skin are listed, and the list is rebuilt when any particle has moved more
     /// than skin / 2 since the last build. Dimensionless, > 0. Default 0.1.
     pub skin_factor: f64,
+    /// Inertia scaling of the fines: a particle of diameter d below this reference diameter
+    /// d_ref is integrated with its translational and rotational inertia multiplied by
+    /// (d_ref / d)^2 (on top of `density_scale`), so that its Rayleigh time step equals that
+    /// of a particle of diameter d_ref; the automatic time step is then set by
+    /// max(d_min, d_ref), not by the smallest fragment. Body forces (gravity) and every
+    /// reported mass and energy keep the true masses. For quasi-static loading only (see
+    /// docs/physics.md, "Inertia scaling of the fines"). m, finite and > 0; `None` turns it
+    /// off (the integration is then exactly that without the option). Default `None`.
+    pub fines_inertia_diameter: Option<f64>,
 }
 
 impl Default for IntegrationParameters {
@@ -42,6 +51,7 @@ impl Default for IntegrationParameters {
             local_damping: 0.0,
             gravity: None,
             skin_factor: 0.1,
+            fines_inertia_diameter: None,
         }
     }
 }
@@ -85,6 +95,32 @@ impl IntegrationParameters {
                 self.skin_factor
             ));
         }
+        if let Some(d) = self.fines_inertia_diameter {
+            if !(d > 0.0 && d.is_finite()) {
+                return Err(format!(
+                    "numerics.fines_inertia_diameter = {d}: must be a finite diameter > 0 (m), or null (off)"
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// Radius below which the fines' inertia is scaled, m: half of
+    /// [`IntegrationParameters::fines_inertia_diameter`], 0 when the option is off.
+    pub fn fines_inertia_radius(&self) -> f64 {
+        self.fines_inertia_diameter.map_or(0.0, |d| 0.5 * d)
+    }
+}
+
+/// Inertia factor of a particle of radius `r` under fines inertia scaling with reference
+/// radius `r_ref` (0 = off): (r_ref / r)^2 when r < r_ref, else exactly 1. The integration
+/// mass and moment of inertia are multiplied by it (and by the density scale).
+#[inline]
+pub fn fines_inertia_factor(r: f64, r_ref: f64) -> f64 {
+    if r < r_ref {
+        let q = r_ref / r;
+        q * q
+    } else {
+        1.0
     }
 }

@@ -4,6 +4,7 @@
 //! slot. Slots change when particles are removed or added (breakage) or reordered for
 //! cache locality; the stable identity of a grain is its `id`, which is never reused.
 
+use crate::dynamics::integration::fines_inertia_factor;
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -48,7 +49,10 @@ impl NewParticle {
 ///
 /// Masses are true masses (rho V); `inv_mass` and `inv_inertia` are the inverses used by the
 /// integrator and include the density-scaling factor of
-/// [`crate::dynamics::IntegrationParameters::density_scale`].
+/// [`crate::dynamics::IntegrationParameters::density_scale`] and, for particles smaller than
+/// the reference of [`crate::dynamics::IntegrationParameters::fines_inertia_diameter`], the
+/// fines inertia factor [`fines_inertia_factor`] (exactly 1 when that option is off, so the
+/// inverses are then bitwise those without it).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ParticleSet {
     /// Centre positions, m.
@@ -65,9 +69,10 @@ pub struct ParticleSet {
     pub radius: Vec<f64>,
     /// True masses m = rho (4/3) pi r^3, kg.
     pub mass: Vec<f64>,
-    /// Inverse of the integration mass (mass times density scale), 1/kg.
+    /// Inverse of the integration mass (mass times density scale times fines factor), 1/kg.
     pub inv_mass: Vec<f64>,
-    /// Inverse of the integration moment of inertia (2/5) m r^2 times density scale, 1/(kg m2).
+    /// Inverse of the integration moment of inertia (2/5) m r^2 times density scale times
+    /// fines factor, 1/(kg m2).
     pub inv_inertia: Vec<f64>,
     /// Stable ids, never reused.
     pub id: Vec<u64>,
@@ -83,6 +88,10 @@ pub struct ParticleSet {
     pub density: f64,
     /// Density (mass) scaling factor applied to inertia, >= 1.
     pub density_scale: f64,
+    /// Radius below which the integration inertia is scaled by [`fines_inertia_factor`], m
+    /// (0: off).
+    #[serde(default)]
+    pub fines_inertia_radius: f64,
 }
 
 impl ParticleSet {
@@ -111,10 +120,17 @@ impl ParticleSet {
         self.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
     }
 
+    /// Integration inertia factor of a particle of radius `r`: density scale times the fines
+    /// factor (the density scale alone when fines scaling is off or r is not a fine).
+    fn inertia_scale(&self, r: f64) -> f64 {
+        self.density_scale * fines_inertia_factor(r, self.fines_inertia_radius)
+    }
+
     /// Appends a particle and returns its slot. A fresh id is assigned.
     pub fn push(&mut self, p: NewParticle) -> usize {
         let m = self.sphere_mass(p.radius);
         let inertia = 0.4 * m * p.radius * p.radius;
+        let s = self.inertia_scale(p.radius);
         self.position.push(p.position);
         self.velocity.push(p.velocity);
         self.omega.push(p.omega);
@@ -122,8 +138,8 @@ impl ParticleSet {
         self.torque.push([0.0; 3]);
         self.radius.push(p.radius);
         self.mass.push(m);
-        self.inv_mass.push(1.0 / (m * self.density_scale));
-        self.inv_inertia.push(1.0 / (inertia * self.density_scale));
+        self.inv_mass.push(1.0 / (m * s));
+        self.inv_inertia.push(1.0 / (inertia * s));
         self.id.push(self.next_id);
         self.next_id += 1;
         self.parent.push(p.parent);
@@ -134,10 +150,18 @@ impl ParticleSet {
 
     /// Changes the density scaling factor, updating the integration inertia of every grain.
     pub fn set_density_scale(&mut self, s: f64) {
-        self.density_scale = s;
+        self.set_inertia_scaling(s, self.fines_inertia_radius);
+    }
+
+    /// Changes the density scaling factor and the fines reference radius (m, 0 = off),
+    /// updating the integration inertia of every grain.
+    pub fn set_inertia_scaling(&mut self, density_scale: f64, fines_inertia_radius: f64) {
+        self.density_scale = density_scale;
+        self.fines_inertia_radius = fines_inertia_radius;
         for k in 0..self.len() {
             let m = self.mass[k];
             let r = self.radius[k];
+            let s = self.inertia_scale(r);
             self.inv_mass[k] = 1.0 / (m * s);
             self.inv_inertia[k] = 1.0 / (0.4 * m * r * r * s);
         }

@@ -252,6 +252,11 @@ pub struct NumericsConfig {
     pub gravity: bool,
     /// Verlet skin as a fraction of the smallest diameter. Default 0.1.
     pub skin_factor: f64,
+    /// Inertia scaling of the fines: grains smaller than this diameter are integrated with
+    /// their inertia times (d_ref / d)^2, so the automatic time step is that of d_ref rather
+    /// than of the smallest fragment (gravity and reported masses keep the true masses;
+    /// quasi-static loading only, see docs/physics.md). m, > 0; null: off. Default null.
+    pub fines_inertia_diameter: Option<f64>,
 }
 
 impl Default for NumericsConfig {
@@ -262,6 +267,7 @@ impl Default for NumericsConfig {
             local_damping: 0.7,
             gravity: false,
             skin_factor: 0.1,
+            fines_inertia_diameter: None,
         }
     }
 }
@@ -276,6 +282,7 @@ impl NumericsConfig {
             local_damping: self.local_damping,
             gravity: self.gravity.then_some([0.0, 0.0, -9.81]),
             skin_factor: self.skin_factor,
+            fines_inertia_diameter: self.fines_inertia_diameter,
         }
     }
 }

@@ -573,15 +573,22 @@ impl Simulation {
             }
         };
         loop {
+            let t = self.world.counters.start();
             if self.equilibrate(deadline)? {
                 prog.timeouts += 1;
             }
+            self.world.counters.add_since(t, |c| &mut c.equilibrate);
+            let t = self.world.counters.start();
             let broken = self.find_breaking();
+            self.world.counters.add_since(t, |c| &mut c.breakage_check);
             if broken.is_empty() {
                 break;
             }
+            let t = self.world.counters.start();
             prog.ke_before = prog.ke_before.max(self.world.particles.kinetic_energy());
             self.break_particles(&broken);
+            self.world.counters.add_since(t, |c| &mut c.fragmentation);
+            let t = self.world.counters.start();
             let sep = self.config.breakage.separation_steps;
             let mut done = 0;
             while done < sep {
@@ -590,6 +597,7 @@ impl Simulation {
                 done += n;
                 prog.ke_peak = prog.ke_peak.max(self.world.particles.kinetic_energy());
             }
+            self.world.counters.add_since(t, |c| &mut c.separation);
             prog.rounds += 1;
             // The particle-count and time-step limits end the stage at once (recorded
             // without equilibrium): each further round of a comminution cascade would cost

@@ -21,6 +21,7 @@ use super::error::StepError;
 use super::force_pass::{sign, Acc, Body, PairConst, Segments};
 use crate::counters::Counters;
 use crate::dynamics::contact_law::ContactLaw;
+use crate::dynamics::integration::fines_inertia_factor;
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::{IntegrationParameters, Material, ParticleSet};
 use crate::geometry::{HierarchicalGrid, PairList, Wall, WallShape};
@@ -177,7 +178,8 @@ impl World {
             }
         }
         let law = ContactLaw::new(&material);
-        let particles = ParticleSet::new(material.density, params.density_scale);
+        let mut particles = ParticleSet::new(material.density, params.density_scale);
+        particles.fines_inertia_radius = params.fines_inertia_radius();
         let mut w = Self {
             particles,
             walls,
@@ -230,7 +232,9 @@ impl World {
     }
 
     /// The automatic time step: dt_safety × Rayleigh step of the smallest particle, with the
-    /// scaled density; or the fixed one. Zero when there are no particles.
+    /// scaled density; or the fixed one. Zero when there are no particles. With fines inertia
+    /// scaling (reference radius r_ref) the smallest particle's step is that of
+    /// max(r_min, r_ref): the factor sqrt of [`fines_inertia_factor`], exactly 1 when off.
     pub fn automatic_time_step(&self) -> f64 {
         if let Some(dt) = self.params.dt_fixed {
             return dt;
@@ -243,6 +247,11 @@ impl World {
                 .material
                 .rayleigh_time_step(self.particles.min_radius())
             * self.params.density_scale.sqrt()
+            * fines_inertia_factor(
+                self.particles.min_radius(),
+                self.params.fines_inertia_radius(),
+            )
+            .sqrt()
     }
 
     /// Recomputes [`World::dt`] from the current particles.
@@ -439,6 +448,7 @@ impl World {
     pub fn step(&mut self) -> Result<(), StepError> {
         let dt = self.dt;
         self.counters.steps += 1;
+        self.counters.particle_steps += self.particles.len() as u64;
         let t0 = self.counters.enabled.then(std::time::Instant::now);
         self.kick_drift(dt);
         for w in &mut self.walls {
@@ -471,8 +481,11 @@ impl World {
     /// Replaces the integration parameters (density scale and time step are re-derived).
     pub fn set_params(&mut self, params: IntegrationParameters) -> Result<(), String> {
         params.validate()?;
-        if params.density_scale != self.particles.density_scale {
-            self.particles.set_density_scale(params.density_scale);
+        if params.density_scale != self.particles.density_scale
+            || params.fines_inertia_radius() != self.particles.fines_inertia_radius
+        {
+            self.particles
+                .set_inertia_scaling(params.density_scale, params.fines_inertia_radius());
         }
         self.params = params;
         self.needs_rebuild = true;
