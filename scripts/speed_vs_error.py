@@ -1,7 +1,11 @@
 #!/usr/bin/env python3
-"""Speed against error for a campaign of one-at-a-time variants (campaigns/speed-vs-error.yaml).
+"""Speed against error for a campaign of one-at-a-time variants (campaigns/speed-vs-error.yaml,
+campaigns/fines-scaling.yaml).
 
 Usage: python3 scripts/speed_vs_error.py DIR [--reference ref]
+
+A campaign of several criteria gets one set of tables per criterion (variants are compared
+with the reference of the same criterion and seed); the plot shows the first criterion.
 
 Reads DIR/manifest.json, DIR/summary.json (written by `dembreak summary DIR --json`) and the
 /series of every DIR/<name>.h5, and writes into DIR:
@@ -16,14 +20,28 @@ Definitions (each variant against the reference of the SAME seed):
                    (deterministic: does not depend on the machine's load);
   speed-up (wall)  wall seconds of the reference / wall seconds of the variant (noisy on a
                    shared machine: runs overlap in a thread pool);
+  speed-up to the common stress (cost, wall)  the same ratios over the stages both runs
+                   recorded (stage k has the same target in every run), for runs that stopped
+                   at different stresses (a particle or wall-clock limit);
+  PSD error        max over the size classes of |F_var(d) - F_ref(d)|, F the cumulative mass
+                   fraction finer than d (absolute, i.e. percent passing / 100), at the
+                   highest snapshot stress both runs have (snapshots within 5 % of a whole
+                   multiple of 1 MPa);
   e error          max over the reference's stages of |e_var(s) - e_ref(s)| / e_ref(s), with
                    e_var interpolated linearly in log(s) at the reference's stresses s, over
                    the stress range both runs cover (sample preparation included: e at the
                    first stage);
   yield error      |sigma_y,var - sigma_y,ref| / sigma_y,ref (yield from `dembreak summary`);
   NCL slope error  |slope_var - slope_ref| / slope_ref;
-  D error          |D_var - D_ref| (fractal dimension of the final snapshot, absolute);
-  N error          |N_var - N_ref| / N_ref (final particle count).
+  D error          |D_var - D_ref| (fractal dimension of the final snapshot, absolute; for
+                   runs cut short by a limit, D fitted here to the size classes of the
+                   highest common snapshot, N(>= d) ~ d^-D over classes of >= 10 grains);
+  N error          |N_var - N_ref| / N_ref (particle count at the last stage both recorded).
+
+A run stopped by a limit (stop reason wall_clock, max_particles, min_time_step) ends with a
+stage cut short, recorded without equilibrium, and a final snapshot taken there: that stage
+and that snapshot are left out of every comparison (the yield and NCL slope, taken from
+`dembreak summary` over the whole run, still include it).
 The reference's own seed-to-seed spread (max |x_seed - mean| / mean over seeds, D absolute)
 is the noise floor: a variant's error well below it is not a real difference.
 
@@ -51,11 +69,82 @@ def series(path):
         return {k: np.asarray(g[k][...]) for k in g.keys()}
 
 
-def particle_steps(s):
+def particle_steps(s, stages=None):
     steps = s["steps"].astype(float)
     n = s["n_particles"].astype(float)
     d = np.diff(np.concatenate([[0.0], steps]))
-    return float(np.sum(n * d))
+    k = len(d) if stages is None else stages
+    return float(np.sum(n[:k] * d[:k]))
+
+
+TRUNCATING_STOPS = ("wall_clock", "max_particles", "min_time_step")
+
+
+def snapshot_psd(path, drop_last=False):
+    """{stress in MPa (rounded): (class diameters, mass fractions, counts)} of the snapshots of
+    a run whose sigma_v lies within 5 % of a whole number of MPa (without the last snapshot
+    when `drop_last`)."""
+    out = {}
+    with h5py.File(path, "r") as f:
+        if "snapshots" not in f:
+            return out
+        names = sorted(f["snapshots"], key=int)
+        if drop_last:
+            names = names[:-1]
+        for name in names:
+            g = f["snapshots"][name]
+            s = float(g.attrs["sigma_v"]) / 1e6
+            k = round(s)
+            if k < 1 or abs(s - k) > 0.05 * k or "sizes" not in g:
+                continue
+            out[k] = (np.asarray(g["sizes"]["diameter"][...]),
+                      np.asarray(g["sizes"]["mass_fraction"][...]),
+                      np.asarray(g["sizes"]["count"][...]).astype(float))
+    return out
+
+
+def psd_fractal(d, n):
+    """D of N(>= d) ~ d^-D, least squares in log-log over the classes with >= 10 grains
+    (at least 3), as `dembreak summary` fits it; NaN otherwise."""
+    order = np.argsort(-d)
+    d, n = d[order], n[order]
+    cum = np.cumsum(n)
+    ok = n >= 10
+    if ok.sum() < 3:
+        return float("nan")
+    slope = np.polyfit(np.log(d[ok]), np.log(cum[ok]), 1)[0]
+    return float(-slope)
+
+
+def psd_d_pair(a, b):
+    """(D_a, D_b) fitted to the size classes of the highest common snapshot stress."""
+    common = sorted(set(a) & set(b))
+    if not common:
+        return float("nan"), float("nan")
+    k = common[-1]
+    return psd_fractal(a[k][0], a[k][2]), psd_fractal(b[k][0], b[k][2])
+
+
+def psd_d_error(a, b):
+    """|D_a - D_b| at the highest common snapshot stress (for runs cut short by a limit)."""
+    common = sorted(set(a) & set(b))
+    if not common:
+        return float("nan")
+    k = common[-1]
+    return absdiff(psd_fractal(a[k][0], a[k][2]), psd_fractal(b[k][0], b[k][2]))
+
+
+def psd_error(a, b):
+    """Max |cumulative mass fraction finer than d| difference at the highest common stress."""
+    common = sorted(set(a) & set(b))
+    if not common:
+        return float("nan")
+    k = common[-1]
+    (da, fa, _), (db, fb, _) = a[k], b[k]
+    ds = np.unique(np.concatenate([da, db]))
+    def cum(d, f):
+        return np.array([f[d <= x].sum() for x in ds])
+    return float(np.max(np.abs(cum(da, fa) - cum(db, fb))))
 
 
 def e_error(ref, var):
@@ -154,6 +243,7 @@ METRICS = [
     ("ncl_error", "NCL slope error", "pct"),
     ("d_error", "D error (abs)", "num"),
     ("n_error", "final N error", "pct"),
+    ("psd_error", "PSD error (abs)", "num"),
 ]
 
 
@@ -190,6 +280,13 @@ def main():
             }
             continue
         ser = series(path)
+        psd = snapshot_psd(path)
+        truncated = s.get("stop_reason") in TRUNCATING_STOPS
+        if truncated and len(ser["steps"]) > 0:
+            # The last stage of such a run was cut short (recorded without equilibrium) and
+            # its final snapshot taken there: neither is a state to compare.
+            ser = {k: v[:-1] for k, v in ser.items()}
+            psd = snapshot_psd(path, drop_last=True)
         runs_all[(crit, v, sim["seed"])] = {
             "name": sim["name"],
             "status": "done",
@@ -202,7 +299,8 @@ def main():
             "D": s.get("fractal_dimension"),
             "N": s.get("n_particles"),
             "final_stress": s.get("final_stress_pa"),
-            "psd": snapshot_psd(path),
+            "psd": psd,
+            "truncated": truncated,
         }
     if a.reference not in variants:
         sys.exit(f"no variant labelled {a.reference!r}: labels are {variants}")
@@ -251,12 +349,19 @@ def analyse(runs, variants, reference, name, crit, several):
                 "common_stress_mpa": float(min(ref["series"]["sigma_v"][k - 1],
                                                r["series"]["sigma_v"][k - 1])) / 1e6 if k > 0 else float("nan"),
                 "psd_error": psd_error(ref["psd"], r["psd"]),
+                "d_pair": psd_d_pair(r["psd"], ref["psd"]),
+                "truncated": r["truncated"] or ref["truncated"],
+                "n_var_common": float(r["series"]["n_particles"][k - 1]) if k > 0 else float("nan"),
+                "n_ref_common": float(ref["series"]["n_particles"][k - 1]) if k > 0 else float("nan"),
                 "speedup_wall": (ref["wall_s"] / r["wall_s"]) if r["wall_s"] else float("nan"),
                 "e_error": e_error(ref["series"], r["series"]),
                 "yield_error": rel(r["yield"], ref["yield"]),
                 "ncl_error": rel(r["ncl"], ref["ncl"]),
-                "d_error": absdiff(r["D"], ref["D"]),
-                "n_error": rel(r["N"], ref["N"]),
+                "d_error": (absdiff(r["D"], ref["D"])
+                            if not (r["truncated"] or ref["truncated"])
+                            else psd_d_error(ref["psd"], r["psd"])),
+                "n_error": rel(float(r["series"]["n_particles"][k - 1]),
+                               float(ref["series"]["n_particles"][k - 1])) if k > 0 else float("nan"),
                 "yield_mpa": (r["yield"] or float("nan")) / 1e6,
                 "final_n": r["N"],
                 "final_stress_mpa": r["final_stress"] / 1e6,
@@ -278,7 +383,10 @@ def analyse(runs, variants, reference, name, crit, several):
                           for i, r1 in enumerate(refs) for r2 in refs[i + 1:]]),
         "yield_error": spread([r["yield"] for r in refs]),
         "ncl_error": spread([r["ncl"] for r in refs]),
-        "d_error": spread([r["D"] for r in refs], absolute=True),
+        "d_error": (spread([r["D"] for r in refs], absolute=True)
+                    if not any(r["truncated"] for r in refs)
+                    else fmean([psd_d_error(r1["psd"], r2["psd"])
+                                for i, r1 in enumerate(refs) for r2 in refs[i + 1:]])),
         "n_error": spread([r["N"] for r in refs]),
         "psd_error": fmean([psd_error(r1["psd"], r2["psd"])
                             for i, r1 in enumerate(refs) for r2 in refs[i + 1:]]),
@@ -307,6 +415,15 @@ def analyse(runs, variants, reference, name, crit, several):
             dv, sig = delta([x[field] for x in dr], [x[field] for x in ref_runs], absolute)
             r["delta_" + key] = dv
             r["sig_" + key] = sig
+        if any(x["truncated"] for x in r["per_seed"]):
+            # Runs cut short by a limit: D of the highest common snapshot, paired.
+            dv, sig = delta([x["d_pair"][0] for x in r["per_seed"]],
+                            [x["d_pair"][1] for x in r["per_seed"]], True)
+            r["delta_D"], r["sig_D"] = dv, sig
+        # N at the last stage both runs of a seed recorded (paired), not at their ends.
+        dv, sig = delta([x["n_var_common"] for x in r["per_seed"]],
+                        [x["n_ref_common"] for x in r["per_seed"]])
+        r["delta_N"], r["sig_N"] = dv, sig
         r["n_yield"] = sum(1 for x in dr if x["yield"] is not None)
     # Pareto front on (speed-up by cost, max e error over seeds): not dominated by another.
     pts = [(r["variant"], r["speedup_cost"], r["e_error_max"]) for r in rows
@@ -352,7 +469,7 @@ def analyse(runs, variants, reference, name, crit, several):
         "### Systematic differences (means over the seeds; `!` = beyond twice its standard error)",
         "",
         "| variant | e bias (mean curves) | yield delta (runs with a yield) | NCL slope delta | "
-        "D delta (abs) | final N delta |",
+        "D delta (abs) | N delta (common stage) |",
         "|---|---|---|---|---|---|",
     ]
     for r in rows:

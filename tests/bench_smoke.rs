@@ -377,6 +377,8 @@ fn the_crushing_benchmark_starts_from_its_shipped_checkpoint_and_accounts_for_it
         assert_eq!(r.stages, 1);
         assert!((r.end_target_pa - r.start_target_pa - 125e3).abs() < 1e-6);
         assert!(r.steps > 0 && r.particle_steps >= r.steps * r.particles_start as u64);
+        assert_eq!(r.equilibrate_steps + r.separation_steps, r.steps);
+        assert_eq!(r.separation_steps, r.rounds * 200);
         let ph = &r.phases;
         let inside = ph.equilibrate_s + ph.separation_s;
         assert!(ph.neighbour_rebuild_s + ph.pair_forces_s + ph.integrate_gather_s <= inside);

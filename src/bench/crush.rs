@@ -38,7 +38,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Target of the last recorded stage of the shipped checkpoint, Pa.
-pub const CRUSH_START_TARGET: f64 = 4.0e6;
+pub const CRUSH_START_TARGET: f64 = 5.125e6;
 /// Stages the benchmark runs from the checkpoint (125 kPa each).
 pub const CRUSH_STAGES: u32 = 8;
 
@@ -207,6 +207,10 @@ pub struct CrushResult {
     pub dt_end_s: f64,
     /// Steps run.
     pub steps: u64,
+    /// Steps of the separation phases (rounds × `breakage.separation_steps`).
+    pub separation_steps: u64,
+    /// Steps of the equilibrium searches (all the other steps).
+    pub equilibrate_steps: u64,
     /// Sum over the steps of the particles stepped.
     pub particle_steps: u64,
     /// Wall seconds of the stages (with their output).
@@ -321,6 +325,7 @@ pub fn run_crush(
     let breakages = sim.n_broken - broken0;
     let ps = c.particle_steps;
     let e = sim.void_ratio();
+    let sep_steps = c.fragmentation.calls * sim.config.breakage.separation_steps;
     Ok(CrushResult {
         scene: "crush".into(),
         threads: opts.threads.max(1),
@@ -347,6 +352,8 @@ pub fn run_crush(
         dt_start_s: dt_start,
         dt_end_s: sim.world.dt,
         steps: c.steps,
+        separation_steps: sep_steps,
+        equilibrate_steps: c.steps - sep_steps,
         particle_steps: ps,
         wall_s,
         cpu_s,
@@ -382,10 +389,12 @@ pub fn crush_table(r: &CrushResult) -> String {
         r.dt_end_s
     );
     out.push_str(&format!(
-        "  wall {:.2} s, cpu {}, {} steps, {:.4e} particle-steps, {:.3e} particle-steps/s ({} per cpu-s), {} steps per breakage, {} rebuilds\n",
+        "  wall {:.2} s, cpu {}, {} steps ({} equilibration, {} separation), {:.4e} particle-steps, {:.3e} particle-steps/s ({} per cpu-s), {} steps per breakage, {} rebuilds\n",
         r.wall_s,
         r.cpu_s.map_or("-".into(), |c| format!("{c:.2} s")),
         r.steps,
+        r.equilibrate_steps,
+        r.separation_steps,
         r.particle_steps as f64,
         r.particle_steps_per_s,
         r.particle_steps_per_cpu_s.map_or("-".into(), |c| format!("{c:.3e}")),
