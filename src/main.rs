@@ -69,7 +69,7 @@ enum Command {
         log: bool,
     },
     /// Times the benchmark oedometer scenes (see docs/benchmark.md).
-    Bench(BenchArgs),
+    Bench(Box<BenchArgs>),
     /// Metrics of every simulation of a campaign folder (see docs/analysis.md).
     Summary {
         /// Campaign output folder (its *.h5 files).
@@ -434,7 +434,7 @@ fn main() -> ExitCode {
         Command::Validate { file } => printed(campaign::cmd_validate(&file)),
         Command::Status { dir } => printed(campaign::cmd_status(&dir)),
         Command::Summary { dir, json } => printed(dembreak::analysis::summary_main(&dir, json)),
-        Command::Bench(a) => printed(bench_cmd(a).map(|()| String::new())),
+        Command::Bench(a) => printed(bench_cmd(*a).map(|()| String::new())),
         Command::Sim {
             scene,
             out,

@@ -389,10 +389,12 @@ fn the_crushing_benchmark_starts_from_its_shipped_checkpoint_and_accounts_for_it
         assert!(r.particle_steps_per_s > 0.0);
         assert_eq!(r.particles_end, r.particles_start + r.breakages as usize);
     }
-    // A setting applies to the stored state: fines scaling above the smallest grain raises dt.
+    // A setting applies to the stored state (no stage run): fines scaling above the smallest
+    // grain raises the time step.
     let scaled = bench::run_crush(
         &bench::CrushOptions {
             settings: vec![bench::parse_setting("numerics.fines_inertia_diameter=1.9e-3").unwrap()],
+            stages: 0,
             ..opts.clone()
         },
         |_| {},

@@ -167,7 +167,7 @@ fn make_fines(sim: &mut Simulation, generations: u32) {
     for g in 0..generations {
         let p = &mut sim.world.particles;
         for k in 0..p.len() {
-            p.strength[k] = if p.id[k] % 3 == 0 || (g > 0 && p.generation[k] == g) {
+            p.strength[k] = if p.id[k].is_multiple_of(3) || (g > 0 && p.generation[k] == g) {
                 0.0
             } else {
                 f64::INFINITY

@@ -50,8 +50,10 @@ pub fn checkpoint_dir() -> PathBuf {
 /// The scene of the crushing benchmark (see the module documentation): the paper's sample,
 /// p criterion, seed 1, 125 kPa stages, quick numerics; no stop limit below 25 MPa.
 pub fn crush_config() -> SceneConfig {
-    let mut c = SceneConfig::default();
-    c.seed = 1;
+    let mut c = SceneConfig {
+        seed: 1,
+        ..SceneConfig::default()
+    };
     c.sample.n_particles = 857;
     c.loading.stress_increment = 125.0e3;
     c.loading.stress_tolerance = 0.02;
