@@ -1,7 +1,11 @@
 #!/usr/bin/env python3
-"""Speed against error for a campaign of one-at-a-time variants (campaigns/speed-vs-error.yaml).
+"""Speed against error for a campaign of one-at-a-time variants (campaigns/speed-vs-error.yaml,
+campaigns/fines-scaling.yaml).
 
 Usage: python3 scripts/speed_vs_error.py DIR [--reference ref]
+
+A campaign of several criteria gets one set of tables per criterion (variants are compared
+with the reference of the same criterion and seed); the plot shows the first criterion.
 
 Reads DIR/manifest.json, DIR/summary.json (written by `dembreak summary DIR --json`) and the
 /series of every DIR/<name>.h5, and writes into DIR:
@@ -16,14 +20,28 @@ Definitions (each variant against the reference of the SAME seed):
                    (deterministic: does not depend on the machine's load);
   speed-up (wall)  wall seconds of the reference / wall seconds of the variant (noisy on a
                    shared machine: runs overlap in a thread pool);
+  speed-up to the common stress (cost, wall)  the same ratios over the stages both runs
+                   recorded (stage k has the same target in every run), for runs that stopped
+                   at different stresses (a particle or wall-clock limit);
+  PSD error        max over the size classes of |F_var(d) - F_ref(d)|, F the cumulative mass
+                   fraction finer than d (absolute, i.e. percent passing / 100), at the
+                   highest snapshot stress both runs have (snapshots within 5 % of a whole
+                   multiple of 1 MPa);
   e error          max over the reference's stages of |e_var(s) - e_ref(s)| / e_ref(s), with
                    e_var interpolated linearly in log(s) at the reference's stresses s, over
                    the stress range both runs cover (sample preparation included: e at the
                    first stage);
   yield error      |sigma_y,var - sigma_y,ref| / sigma_y,ref (yield from `dembreak summary`);
   NCL slope error  |slope_var - slope_ref| / slope_ref;
-  D error          |D_var - D_ref| (fractal dimension of the final snapshot, absolute);
-  N error          |N_var - N_ref| / N_ref (final particle count).
+  D error          |D_var - D_ref| (fractal dimension of the final snapshot, absolute; for
+                   runs cut short by a limit, D fitted here to the size classes of the
+                   highest common snapshot, N(>= d) ~ d^-D over classes of >= 10 grains);
+  N error          |N_var - N_ref| / N_ref (particle count at the last stage both recorded).
+
+A run stopped by a limit (stop reason wall_clock, max_particles, min_time_step) ends with a
+stage cut short, recorded without equilibrium, and a final snapshot taken there: that stage
+and that snapshot are left out of every comparison (the yield and NCL slope, taken from
+`dembreak summary` over the whole run, still include it).
 The reference's own seed-to-seed spread (max |x_seed - mean| / mean over seeds, D absolute)
 is the noise floor: a variant's error well below it is not a real difference.
 
@@ -51,11 +69,82 @@ def series(path):
         return {k: np.asarray(g[k][...]) for k in g.keys()}
 
 
-def particle_steps(s):
+def particle_steps(s, stages=None):
     steps = s["steps"].astype(float)
     n = s["n_particles"].astype(float)
     d = np.diff(np.concatenate([[0.0], steps]))
-    return float(np.sum(n * d))
+    k = len(d) if stages is None else stages
+    return float(np.sum(n[:k] * d[:k]))
+
+
+TRUNCATING_STOPS = ("wall_clock", "max_particles", "min_time_step")
+
+
+def snapshot_psd(path, drop_last=False):
+    """{stress in MPa (rounded): (class diameters, mass fractions, counts)} of the snapshots of
+    a run whose sigma_v lies within 5 % of a whole number of MPa (without the last snapshot
+    when `drop_last`)."""
+    out = {}
+    with h5py.File(path, "r") as f:
+        if "snapshots" not in f:
+            return out
+        names = sorted(f["snapshots"], key=int)
+        if drop_last:
+            names = names[:-1]
+        for name in names:
+            g = f["snapshots"][name]
+            s = float(g.attrs["sigma_v"]) / 1e6
+            k = round(s)
+            if k < 1 or abs(s - k) > 0.05 * k or "sizes" not in g:
+                continue
+            out[k] = (np.asarray(g["sizes"]["diameter"][...]),
+                      np.asarray(g["sizes"]["mass_fraction"][...]),
+                      np.asarray(g["sizes"]["count"][...]).astype(float))
+    return out
+
+
+def psd_fractal(d, n):
+    """D of N(>= d) ~ d^-D, least squares in log-log over the classes with >= 10 grains
+    (at least 3), as `dembreak summary` fits it; NaN otherwise."""
+    order = np.argsort(-d)
+    d, n = d[order], n[order]
+    cum = np.cumsum(n)
+    ok = n >= 10
+    if ok.sum() < 3:
+        return float("nan")
+    slope = np.polyfit(np.log(d[ok]), np.log(cum[ok]), 1)[0]
+    return float(-slope)
+
+
+def psd_d_pair(a, b):
+    """(D_a, D_b) fitted to the size classes of the highest common snapshot stress."""
+    common = sorted(set(a) & set(b))
+    if not common:
+        return float("nan"), float("nan")
+    k = common[-1]
+    return psd_fractal(a[k][0], a[k][2]), psd_fractal(b[k][0], b[k][2])
+
+
+def psd_d_error(a, b):
+    """|D_a - D_b| at the highest common snapshot stress (for runs cut short by a limit)."""
+    common = sorted(set(a) & set(b))
+    if not common:
+        return float("nan")
+    k = common[-1]
+    return absdiff(psd_fractal(a[k][0], a[k][2]), psd_fractal(b[k][0], b[k][2]))
+
+
+def psd_error(a, b):
+    """Max |cumulative mass fraction finer than d| difference at the highest common stress."""
+    common = sorted(set(a) & set(b))
+    if not common:
+        return float("nan")
+    k = common[-1]
+    (da, fa, _), (db, fb, _) = a[k], b[k]
+    ds = np.unique(np.concatenate([da, db]))
+    def cum(d, f):
+        return np.array([f[d <= x].sum() for x in ds])
+    return float(np.max(np.abs(cum(da, fa) - cum(db, fb))))
 
 
 def e_error(ref, var):
@@ -154,6 +243,7 @@ METRICS = [
     ("ncl_error", "NCL slope error", "pct"),
     ("d_error", "D error (abs)", "num"),
     ("n_error", "final N error", "pct"),
+    ("psd_error", "PSD error (abs)", "num"),
 ]
 
 
@@ -168,9 +258,13 @@ def main():
     if not os.path.exists(summary_path):
         sys.exit(f"{summary_path} missing: run `dembreak summary {d} --json > {summary_path}`")
     summary = {s["name"]: s for s in json.load(open(summary_path))}
-    runs = {}  # (variant, seed) -> record
+    runs_all = {}  # (criterion, variant, seed) -> record
     variants = []
+    criteria = []
     for sim in manifest["simulations"]:
+        crit = sim.get("criterion", "")
+        if crit not in criteria:
+            criteria.append(crit)
         v = sim.get("variant")
         if v is None:
             sys.exit(f"{sim['name']}: the campaign has no variants")
@@ -179,14 +273,21 @@ def main():
         s = summary.get(sim["name"])
         path = os.path.join(d, sim["file"])
         if s is None or s.get("status") != "done" or not os.path.exists(path):
-            runs[(v, sim["seed"])] = {
+            runs_all[(crit, v, sim["seed"])] = {
                 "name": sim["name"],
                 "status": s.get("status") if s else "missing",
                 "stop_reason": s.get("stop_reason") if s else None,
             }
             continue
         ser = series(path)
-        runs[(v, sim["seed"])] = {
+        psd = snapshot_psd(path)
+        truncated = s.get("stop_reason") in TRUNCATING_STOPS
+        if truncated and len(ser["steps"]) > 0:
+            # The last stage of such a run was cut short (recorded without equilibrium) and
+            # its final snapshot taken there: neither is a state to compare.
+            ser = {k: v[:-1] for k, v in ser.items()}
+            psd = snapshot_psd(path, drop_last=True)
+        runs_all[(crit, v, sim["seed"])] = {
             "name": sim["name"],
             "status": "done",
             "stop_reason": s.get("stop_reason"),
@@ -198,12 +299,30 @@ def main():
             "D": s.get("fractal_dimension"),
             "N": s.get("n_particles"),
             "final_stress": s.get("final_stress_pa"),
+            "psd": psd,
+            "truncated": truncated,
         }
     if a.reference not in variants:
         sys.exit(f"no variant labelled {a.reference!r}: labels are {variants}")
+    all_lines = []
+    all_json = {}
+    plot_data = None
+    for crit in criteria:
+        runs = {(v, sd): r for (c, v, sd), r in runs_all.items() if c == crit}
+        lines, js, pd = analyse(runs, variants, a.reference, manifest["name"], crit,
+                                len(criteria) > 1)
+        all_lines += lines
+        all_json[crit] = js
+        if plot_data is None:
+            plot_data = pd
+    write_outputs(d, a.reference, all_lines, all_json, plot_data, criteria)
+
+
+def analyse(runs, variants, reference, name, crit, several):
+    """Tables of one criterion: (markdown lines, JSON record, data of the plot)."""
     seeds = sorted({k[1] for k in runs})
-    ref_done = {sd: runs[(a.reference, sd)] for sd in seeds
-                if runs.get((a.reference, sd), {}).get("status") == "done"}
+    ref_done = {sd: runs[(reference, sd)] for sd in seeds
+                if runs.get((reference, sd), {}).get("status") == "done"}
     rows = []
     for v in variants:
         per_seed = []
@@ -218,15 +337,31 @@ def main():
             ref = ref_done.get(sd)
             if ref is None:
                 continue
+            k = min(len(ref["series"]["steps"]), len(r["series"]["steps"]))
+            ref_k = particle_steps(ref["series"], k)
+            var_k = particle_steps(r["series"], k)
             per_seed.append({
                 "seed": sd,
                 "speedup_cost": ref["particle_steps"] / r["particle_steps"],
+                "speedup_cost_common": ref_k / var_k if var_k > 0 else float("nan"),
+                "speedup_wall_common": (float(ref["series"]["wall_s"][k - 1])
+                                        / float(r["series"]["wall_s"][k - 1])) if k > 0 else float("nan"),
+                "common_stress_mpa": float(min(ref["series"]["sigma_v"][k - 1],
+                                               r["series"]["sigma_v"][k - 1])) / 1e6 if k > 0 else float("nan"),
+                "psd_error": psd_error(ref["psd"], r["psd"]),
+                "d_pair": psd_d_pair(r["psd"], ref["psd"]),
+                "truncated": r["truncated"] or ref["truncated"],
+                "n_var_common": float(r["series"]["n_particles"][k - 1]) if k > 0 else float("nan"),
+                "n_ref_common": float(ref["series"]["n_particles"][k - 1]) if k > 0 else float("nan"),
                 "speedup_wall": (ref["wall_s"] / r["wall_s"]) if r["wall_s"] else float("nan"),
                 "e_error": e_error(ref["series"], r["series"]),
                 "yield_error": rel(r["yield"], ref["yield"]),
                 "ncl_error": rel(r["ncl"], ref["ncl"]),
-                "d_error": absdiff(r["D"], ref["D"]),
-                "n_error": rel(r["N"], ref["N"]),
+                "d_error": (absdiff(r["D"], ref["D"])
+                            if not (r["truncated"] or ref["truncated"])
+                            else psd_d_error(ref["psd"], r["psd"])),
+                "n_error": rel(float(r["series"]["n_particles"][k - 1]),
+                               float(ref["series"]["n_particles"][k - 1])) if k > 0 else float("nan"),
                 "yield_mpa": (r["yield"] or float("nan")) / 1e6,
                 "final_n": r["N"],
                 "final_stress_mpa": r["final_stress"] / 1e6,
@@ -234,8 +369,9 @@ def main():
                 "particle_steps": r["particle_steps"],
             })
         row = {"variant": v, "seeds": len(per_seed), "failed": failed, "per_seed": per_seed}
-        for k in ["speedup_cost", "speedup_wall", "yield_mpa", "final_n", "wall_s"] + [
-                m[0] for m in METRICS]:
+        for k in ["speedup_cost", "speedup_wall", "speedup_cost_common", "speedup_wall_common",
+                  "common_stress_mpa", "final_stress_mpa", "yield_mpa", "final_n",
+                  "wall_s"] + [m[0] for m in METRICS]:
             row[k] = fmean([p[k] for p in per_seed])
         row["e_error_max"] = max([p["e_error"] for p in per_seed], default=float("nan"))
         row["done_runs"] = [runs[(v, sd)] for sd in seeds
@@ -247,8 +383,13 @@ def main():
                           for i, r1 in enumerate(refs) for r2 in refs[i + 1:]]),
         "yield_error": spread([r["yield"] for r in refs]),
         "ncl_error": spread([r["ncl"] for r in refs]),
-        "d_error": spread([r["D"] for r in refs], absolute=True),
+        "d_error": (spread([r["D"] for r in refs], absolute=True)
+                    if not any(r["truncated"] for r in refs)
+                    else fmean([psd_d_error(r1["psd"], r2["psd"])
+                                for i, r1 in enumerate(refs) for r2 in refs[i + 1:]])),
         "n_error": spread([r["N"] for r in refs]),
+        "psd_error": fmean([psd_error(r1["psd"], r2["psd"])
+                            for i, r1 in enumerate(refs) for r2 in refs[i + 1:]]),
     }
     # Systematic differences: means over the seeds.
     ref_runs = list(ref_done.values())
@@ -274,6 +415,15 @@ def main():
             dv, sig = delta([x[field] for x in dr], [x[field] for x in ref_runs], absolute)
             r["delta_" + key] = dv
             r["sig_" + key] = sig
+        if any(x["truncated"] for x in r["per_seed"]):
+            # Runs cut short by a limit: D of the highest common snapshot, paired.
+            dv, sig = delta([x["d_pair"][0] for x in r["per_seed"]],
+                            [x["d_pair"][1] for x in r["per_seed"]], True)
+            r["delta_D"], r["sig_D"] = dv, sig
+        # N at the last stage both runs of a seed recorded (paired), not at their ends.
+        dv, sig = delta([x["n_var_common"] for x in r["per_seed"]],
+                        [x["n_ref_common"] for x in r["per_seed"]])
+        r["delta_N"], r["sig_N"] = dv, sig
         r["n_yield"] = sum(1 for x in dr if x["yield"] is not None)
     # Pareto front on (speed-up by cost, max e error over seeds): not dominated by another.
     pts = [(r["variant"], r["speedup_cost"], r["e_error_max"]) for r in rows
@@ -286,9 +436,9 @@ def main():
         r["pareto"] = r["variant"] in front
 
     lines = [
-        f"# Speed against error: {manifest['name']}",
+        f"# Speed against error: {name}" + (f", criterion {crit}" if several else ""),
         "",
-        f"Reference: `{a.reference}`; seeds {', '.join(str(s) for s in seeds)}; "
+        f"Reference: `{reference}`; seeds {', '.join(str(s) for s in seeds)}; "
         f"{len(ref_done)} reference runs finished. Each error is the mean over the seeds of "
         "the variant against the reference of the same seed (definitions: "
         "scripts/speed_vs_error.py). `*` marks the Pareto front (speed-up by cost against "
@@ -296,17 +446,20 @@ def main():
         "",
         "### Paired errors (variant against the reference of the same seed, mean over seeds)",
         "",
-        "| variant | seeds | speed-up (cost) | speed-up (wall) | max e error (worst seed) | "
-        + " | ".join(m[1] for m in METRICS[1:]) + " | yield (MPa) | final N | failed |",
-        "|---|---|---|---|---|" + "---|" * (len(METRICS) - 1) + "---|---|---|",
+        "| variant | seeds | speed-up (cost) | speed-up (wall) | to common stress: cost, wall (MPa) | max e error (worst seed) | "
+        + " | ".join(m[1] for m in METRICS[1:]) + " | final stress (MPa) | yield (MPa) | final N | failed |",
+        "|---|---|---|---|---|---|" + "---|" * (len(METRICS) - 1) + "---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['variant']}{' *' if r['pareto'] else ''} | {r['seeds']} | "
             f"{fmt(r['speedup_cost'], 'x')} | {fmt(r['speedup_wall'], 'x')} | "
+            f"{fmt(r['speedup_cost_common'], 'x')}, {fmt(r['speedup_wall_common'], 'x')} "
+            f"({fmt(r['common_stress_mpa'], 'num')}) | "
             f"{fmt(r['e_error'])} ({fmt(r['e_error_max'])}) | "
             + " | ".join(fmt(r[m[0]], m[2]) for m in METRICS[1:])
-            + f" | {fmt(r['yield_mpa'], 'num')} | {fmt(r['final_n'], 'num')} | "
+            + f" | {fmt(r['final_stress_mpa'], 'num')} | {fmt(r['yield_mpa'], 'num')} | "
+            f"{fmt(r['final_n'], 'num')} | "
             f"{'; '.join(r['failed']) or ''} |")
 
     def sd_cell(r, key, kind):
@@ -316,7 +469,7 @@ def main():
         "### Systematic differences (means over the seeds; `!` = beyond twice its standard error)",
         "",
         "| variant | e bias (mean curves) | yield delta (runs with a yield) | NCL slope delta | "
-        "D delta (abs) | final N delta |",
+        "D delta (abs) | N delta (common stage) |",
         "|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -331,13 +484,21 @@ def main():
         + " (e: mean pairwise max e difference between seeds).",
         "",
     ]
+    js = {"seeds": seeds, "noise": noise, "rows": rows}
+    return lines, js, (rows, pts, front, noise)
+
+
+def write_outputs(d, reference, lines, js, plot_data, criteria):
     with open(os.path.join(d, "table.md"), "w") as f:
         f.write("\n".join(lines))
     with open(os.path.join(d, "table.json"), "w") as f:
-        json.dump({"reference": a.reference, "seeds": seeds, "noise": noise, "rows": rows},
-                  f, indent=1, default=lambda x: None)
+        if len(criteria) == 1:
+            doc = {"reference": reference, **js[criteria[0]]}
+        else:
+            doc = {"reference": reference, "criteria": js}
+        json.dump(doc, f, indent=1, default=lambda x: None)
     print("\n".join(lines))
-
+    rows, pts, front, noise = plot_data
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -188,7 +188,8 @@ pub struct Checkpoint {
 }
 
 /// First bytes of a checkpoint file of the current layout (version 3: stage records with
-/// the net and nominal void ratios and the equilibrium flag).
+/// the net and nominal void ratios and the equilibrium flag, the fines inertia scaling in the
+/// numerics, the paper release mode).
 const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT03";
 /// First bytes of the layout before it (version 2), no longer read.
 const CHECKPOINT_MAGIC_V2: &[u8; 8] = b"DBCKPT02";
@@ -609,22 +610,29 @@ impl Simulation {
         // ends it first (mid-cascade or short of equilibrium).
         let mut equilibrium = false;
         loop {
+            let t = self.world.counters.start();
             let eq = self.equilibrate(deadline)?;
+            self.world.counters.add_since(t, |c| &mut c.equilibrate);
             if eq == Equilibrium::StepLimit {
                 prog.timeouts += 1;
             }
             if eq == Equilibrium::Deadline {
                 break;
             }
+            let t = self.world.counters.start();
             let broken = self.find_breaking();
+            self.world.counters.add_since(t, |c| &mut c.breakage_check);
             if broken.is_empty() {
                 equilibrium = eq == Equilibrium::Reached;
                 break;
             }
+            let t = self.world.counters.start();
             prog.ke_before = prog
                 .ke_before
                 .max(self.world.particles.kinetic_energy_integrated());
             self.break_particles(&broken);
+            self.world.counters.add_since(t, |c| &mut c.fragmentation);
+            let t = self.world.counters.start();
             let sep = self.config.breakage.separation_steps;
             let mut done = 0;
             while done < sep {
@@ -635,6 +643,7 @@ impl Simulation {
                     .ke_peak
                     .max(self.world.particles.kinetic_energy_integrated());
             }
+            self.world.counters.add_since(t, |c| &mut c.separation);
             prog.rounds += 1;
             // The particle-count and time-step limits end the stage at once (recorded
             // without equilibrium): each further round of a comminution cascade would cost

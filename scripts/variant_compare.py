@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""Two variants of a campaign side by side, per criterion, mean and spread over seeds.
+
+Usage: scripts/python scripts/variant_compare.py DIR VARIANT_A VARIANT_B [--at 5,10,15]
+
+Reads DIR/<criterion>-m<m>-s<seed>-<variant>.h5 (the names a campaign with `variants:` gives)
+and DIR/summary.json (`dembreak summary DIR --json`, for the yield and D). For each criterion
+and variant, over the seeds: the void ratio (net of overlaps, /series/void_ratio) and the
+particle count at the recorded stage nearest each stress of --at (MPa; only runs that reached
+it), the largest number of breakages in one stage (/series n_broken differences) with its
+stress, the yield stress and the fractal dimension of `dembreak summary`. Markdown on stdout;
+values are mean +- sample standard deviation (n = seeds that have the value).
+"""
+import glob
+import json
+import os
+import re
+import statistics
+import sys
+
+import h5py
+import numpy as np
+
+
+def ms(values, fmt):
+    v = [x for x in values if x is not None]
+    if not v:
+        return "-"
+    if len(v) == 1:
+        return (fmt % v[0]) + " (n 1)"
+    return (fmt % statistics.mean(v)) + " +- " + (fmt % statistics.stdev(v)) + " (n %d)" % len(v)
+
+
+def main(argv):
+    if len(argv) < 4:
+        sys.exit(__doc__)
+    d, va, vb = argv[1], argv[2], argv[3]
+    at = [5.0, 10.0, 15.0]
+    if "--at" in argv:
+        at = [float(x) for x in argv[argv.index("--at") + 1].split(",")]
+    summ = {}
+    path = os.path.join(d, "summary.json")
+    if os.path.exists(path):
+        summ = {o["name"]: o for o in json.load(open(path)) if not o.get("group")}
+    rows = {}
+    for f in sorted(glob.glob(os.path.join(d, "*.h5"))):
+        name = os.path.basename(f)[:-3]
+        m = re.match(r"(.+)-m([0-9.]+)-s(\d+)-(.+)$", name)
+        if not m or m.group(4) not in (va, vb):
+            continue
+        with h5py.File(f, "r") as h:
+            s = h["series"]
+            sig = s["sigma_v"][:] / 1e6
+            e = s["void_ratio"][:]
+            n = s["n_particles"][:]
+            nb = np.diff(np.concatenate([[0], s["n_broken"][:]]))
+        r = {"status": str(h5py.File(f, "r").attrs["stop_reason"])}
+        for x in at:
+            k = int(np.argmin(np.abs(sig - x))) if len(sig) else None
+            ok = k is not None and abs(sig[k] - x) <= 0.2
+            r["e%g" % x] = float(e[k]) if ok else None
+            r["n%g" % x] = float(n[k]) if ok else None
+        k = int(np.argmax(nb)) if len(nb) else None
+        r["burst"] = float(nb[k]) if k is not None else None
+        r["burst_at"] = float(sig[k]) if k is not None else None
+        r["end"] = float(sig[-1]) if len(sig) else None
+        o = summ.get(name, {})
+        r["yield"] = (o.get("yield_stress_pa") or 0) / 1e6 or None
+        r["D"] = o.get("fractal_dimension")
+        rows.setdefault((m.group(1), m.group(4)), []).append(r)
+    cols = ["e%g" % x for x in at] + ["n%g" % x for x in at] + ["burst", "burst_at", "end", "yield", "D"]
+    heads = (["e at %g MPa" % x for x in at] + ["N at %g MPa" % x for x in at]
+             + ["largest stage burst", "at (MPa)", "final stress (MPa)", "yield (MPa)", "D"])
+    fmts = ["%.4f"] * len(at) + ["%.0f"] * len(at) + ["%.0f", "%.2f", "%.2f", "%.2f", "%.2f"]
+    print("| criterion | variant | " + " | ".join(heads) + " |")
+    print("|---" * (len(heads) + 2) + "|")
+    for (crit, var), rs in sorted(rows.items()):
+        cells = [ms([r[c] for r in rs], fm) for c, fm in zip(cols, fmts)]
+        print("| %s | %s | " % (crit, var) + " | ".join(cells) + " |")
+    print()
+    print("Stop reasons: " + "; ".join("%s-%s: %s" % (c, v, ", ".join(r["status"] for r in rs))
+                                       for (c, v), rs in sorted(rows.items())))
+
+
+if __name__ == "__main__":
+    main(sys.argv)
