@@ -220,8 +220,8 @@ fn a_loaded_packing_with_fines_reaches_the_same_quasi_static_equilibrium_with_sc
     let mut sigma = Vec::new();
     for s in [&mut off, &mut on, &mut fine_dt] {
         s.target = 1.0e6;
-        let timeout = s.equilibrate(None).unwrap();
-        assert!(!timeout);
+        let eq = s.equilibrate(None).unwrap();
+        assert_eq!(eq, dembreak::oedometer::simulation::Equilibrium::Reached);
         e.push(s.void_ratio());
         sigma.push(s.sigma_v());
     }
