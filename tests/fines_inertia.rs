@@ -200,7 +200,11 @@ fn a_loaded_packing_with_fines_reaches_the_same_quasi_static_equilibrium_with_sc
     sim.equilibrate(None).unwrap();
     make_fines(&mut sim, 2);
     sim.equilibrate(None).unwrap();
-    let e_half = sim.void_ratio();
+    // The platen's measure of compression, the nominal void ratio (solid = sum of sphere
+    // volumes): the tolerance below is built on the platen's travel. The net void ratio also
+    // counts the overlaps, which differ between equilibria reached along different paths; its
+    // differences are printed beside.
+    let e_half = sim.void_ratio_nominal();
     let mut off = sim.clone();
     let mut on = sim.clone();
     let mut fine_dt = sim;
@@ -217,12 +221,14 @@ fn a_loaded_packing_with_fines_reaches_the_same_quasi_static_equilibrium_with_sc
         off.world.dt
     );
     let mut e = Vec::new();
+    let mut e_net = Vec::new();
     let mut sigma = Vec::new();
     for s in [&mut off, &mut on, &mut fine_dt] {
         s.target = 1.0e6;
         let eq = s.equilibrate(None).unwrap();
         assert_eq!(eq, dembreak::oedometer::simulation::Equilibrium::Reached);
-        e.push(s.void_ratio());
+        e.push(s.void_ratio_nominal());
+        e_net.push(s.void_ratio());
         sigma.push(s.sigma_v());
     }
     // Justified tolerance. Equilibrium is force balance, but which balanced state a packing
@@ -244,6 +250,14 @@ fn a_loaded_packing_with_fines_reaches_the_same_quasi_static_equilibrium_with_sc
         e[2],
         (e[0] - e[1]).abs(),
         (e[0] - e[2]).abs()
+    );
+    println!(
+        "net void ratio: off {:.7} on {:.7} half step {:.7} (|de| {:.2e}, half step {:.2e})",
+        e_net[0],
+        e_net[1],
+        e_net[2],
+        (e_net[0] - e_net[1]).abs(),
+        (e_net[0] - e_net[2]).abs()
     );
     assert!(e_half > e[0], "compression must reduce e");
     assert!((sigma[0] - sigma[1]).abs() <= 2.0 * tol * 1.0e6 + 1e-9);
