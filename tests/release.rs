@@ -5,6 +5,8 @@
 
 use dembreak::breakage::{fragment_particles, principal_stresses, sibling_overlap, ParentGrain};
 use dembreak::math::{norm, sub};
+use dembreak::oedometer::config::ReleaseMode;
+use dembreak::oedometer::{SceneConfig, Simulation};
 use dembreak::pipeline::world::SiblingRelease;
 use dembreak::pipeline::World;
 use dembreak::scenes::peer_oedometer;
@@ -121,6 +123,24 @@ fn release_of_a_squeezed_grain_is_bounded_and_decays() {
     assert!(failure0.is_some() || peak0 > 20.0 * peak);
 }
 
+/// 150 grains of 2 mm in a 12 mm cylinder (density scaling 100), unbreakable by themselves
+/// (F/d^2 strength 1e12 Pa), loaded in 1 MPa stages to 4 MPa, with the release `mode`.
+fn pressed_to_4_mpa(mode: ReleaseMode) -> Simulation {
+    let mut c = SceneConfig::default();
+    c.sample.n_particles = 150;
+    c.sample.cylinder_diameter = 0.012;
+    c.sample.prep_platen_speed = 2.0;
+    c.numerics.density_scale = 100.0;
+    c.loading.stress_increment = 1.0e6;
+    c.breakage.fmax_strength = 1e12;
+    c.breakage.release.mode = mode;
+    let mut sim = Simulation::new(c).unwrap();
+    for _ in 0..4 {
+        sim.run_stage().expect("no failure");
+    }
+    sim
+}
+
 /// The most loaded grain of a simulation's sample, with its minor principal direction and
 /// largest contact force (the arguments of `Simulation::break_particles`).
 fn most_loaded(
@@ -154,23 +174,12 @@ fn most_loaded(
 
 #[test]
 fn siblings_broken_again_while_squeezed_inherit_the_release() {
-    use dembreak::oedometer::{SceneConfig, Simulation};
     // 150 grains pressed to 4 MPa (unbreakable by themselves), then the most loaded grain is
     // broken, and after 20 steps (its siblings still squeezed together, their overlap held at
     // the release cap) both fragments are broken again. Their fragments overlap each other
     // by up to the siblings' overlap: without inheriting the release, the full Hertz force of
     // that overlap acts at once.
-    let mut c = SceneConfig::default();
-    c.sample.n_particles = 150;
-    c.sample.cylinder_diameter = 0.012;
-    c.sample.prep_platen_speed = 2.0;
-    c.numerics.density_scale = 100.0;
-    c.loading.stress_increment = 1.0e6;
-    c.breakage.fmax_strength = 1e12;
-    let mut base = Simulation::new(c).unwrap();
-    for _ in 0..4 {
-        base.run_stage().expect("no failure");
-    }
+    let base = pressed_to_4_mpa(ReleaseMode::Ramp);
     assert_eq!(base.n_broken, 0);
     let run = |inherit: bool| {
         let mut sim = base.clone();
@@ -221,23 +230,10 @@ fn siblings_broken_again_while_squeezed_inherit_the_release() {
 #[test]
 fn paper_release_applies_the_full_overlap_force_with_a_stable_step() {
     use dembreak::breakage::fragment_radius;
-    use dembreak::oedometer::config::ReleaseMode;
     use dembreak::oedometer::sample::platen_gap;
-    use dembreak::oedometer::{SceneConfig, Simulation};
     // 150 grains pressed to 4 MPa (unbreakable by themselves), then the most loaded grain
     // breaks with the paper's release: no allowance, no cap.
-    let mut c = SceneConfig::default();
-    c.sample.n_particles = 150;
-    c.sample.cylinder_diameter = 0.012;
-    c.sample.prep_platen_speed = 2.0;
-    c.numerics.density_scale = 100.0;
-    c.loading.stress_increment = 1.0e6;
-    c.breakage.fmax_strength = 1e12;
-    c.breakage.release.mode = ReleaseMode::Paper;
-    let mut sim = Simulation::new(c).unwrap();
-    for _ in 0..4 {
-        sim.run_stage().expect("no failure");
-    }
+    let mut sim = pressed_to_4_mpa(ReleaseMode::Paper);
     let dt_before = sim.world.dt;
     let first = most_loaded(&sim, &[]);
     let r_parent = sim.world.particles.radius[first[0].0];
