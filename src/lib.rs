@@ -13,7 +13,9 @@
 //! - [`io`]: HDF5 output of a simulation (series, snapshots, crash-safe writes);
 //! - [`campaign`]: campaigns of simulations from YAML (expansion, runner, resume, status);
 //! - [`analysis`]: metrics of finished simulations read from their HDF5 files (`dembreak summary`);
-//! - [`counters`]: timing of each stage.
+//! - [`counters`]: timing of each stage;
+//! - [`error`]: the typed errors (a value outside what is allowed, bad input or a failed
+//!   simulation, which chooses the exit status).
 //!
 //! Units are SI throughout (m, kg, s, N, Pa).
 
@@ -23,6 +25,7 @@ pub mod breakage;
 pub mod campaign;
 pub mod counters;
 pub mod dynamics;
+pub mod error;
 pub mod geometry;
 pub mod io;
 pub mod io_util;
@@ -32,4 +35,5 @@ pub mod pipeline;
 pub mod scenes;
 
 pub use dynamics::{IntegrationParameters, Material, ParticleSet};
+pub use error::{Error, ErrorKind, InvalidValue};
 pub use pipeline::{StepError, World};

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 use dembreak::bench::{self, BenchOptions, Scene};
 use dembreak::campaign::{self, Outcome};
 use dembreak::scenes;
+use dembreak::{Error, ErrorKind};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -209,15 +210,15 @@ struct BenchArgs {
     checkpoint: Option<PathBuf>,
 }
 
-fn one_scene(list: &str) -> Result<Scene, String> {
+fn one_scene(list: &str) -> Result<Scene, Error> {
     let s = Scene::parse_list(list)?;
     if s.len() != 1 {
-        return Err(format!("`{list}`: expected a single scene"));
+        return Err(Error::Input(format!("`{list}`: expected a single scene")));
     }
     Ok(s[0])
 }
 
-fn write_json_out(path: &Option<PathBuf>, doc: serde_json::Value) -> Result<(), String> {
+fn write_json_out(path: &Option<PathBuf>, doc: serde_json::Value) -> Result<(), Error> {
     if let Some(p) = path {
         let text = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
         std::fs::write(p, text + "\n").map_err(|e| format!("{}: {e}", p.display()))?;
@@ -226,12 +227,12 @@ fn write_json_out(path: &Option<PathBuf>, doc: serde_json::Value) -> Result<(), 
     Ok(())
 }
 
-fn bench_cmd(a: BenchArgs) -> Result<(), String> {
+fn bench_cmd(a: BenchArgs) -> Result<(), Error> {
     if let Some(name) = a.make_packing {
         if name != "poly16" {
-            return Err(format!(
+            return Err(Error::Input(format!(
                 "--make-packing {name}: only poly16 can be generated"
-            ));
+            )));
         }
         let spec = scenes::PolyPackingSpec::poly16();
         let t0 = std::time::Instant::now();
@@ -252,9 +253,9 @@ fn bench_cmd(a: BenchArgs) -> Result<(), String> {
     let command = args.join(" ");
     if let Some(name) = a.make_checkpoint {
         if name != "crush" {
-            return Err(format!(
+            return Err(Error::Input(format!(
                 "--make-checkpoint {name}: only crush can be generated"
-            ));
+            )));
         }
         let t0 = std::time::Instant::now();
         let dir = a.out_dir.unwrap_or_else(bench::checkpoint_dir);
@@ -396,7 +397,7 @@ fn bench_cmd(a: BenchArgs) -> Result<(), String> {
 }
 
 /// `dembreak bench --scene crush`: the crushing benchmark at each thread count.
-fn crush_cmd(a: BenchArgs, command: &str) -> Result<(), String> {
+fn crush_cmd(a: BenchArgs, command: &str) -> Result<(), Error> {
     let settings = a
         .set
         .iter()
@@ -437,34 +438,34 @@ fn crush_cmd(a: BenchArgs, command: &str) -> Result<(), String> {
     )
 }
 
-/// Prints a command's text, or its error (exit status 2: bad input).
-fn printed(r: Result<String, String>) -> ExitCode {
+/// Prints an error; its kind chooses the exit status (2 bad input, 1 a failed simulation).
+fn failed(e: Error) -> ExitCode {
+    eprintln!("dembreak: {e}");
+    ExitCode::from(e.kind().exit_status())
+}
+
+/// Prints a command's text, or its error.
+fn printed<E: Into<Error>>(r: Result<String, E>) -> ExitCode {
     match r {
         Ok(s) => {
             print!("{s}");
             ExitCode::SUCCESS
         }
-        Err(e) => {
-            eprintln!("dembreak: {e}");
-            ExitCode::from(2)
-        }
+        Err(e) => failed(e.into()),
     }
 }
 
-fn report(r: Result<campaign::RunSummary, String>) -> ExitCode {
+fn report(r: Result<campaign::RunSummary, Error>) -> ExitCode {
     match r {
         Ok(s) => {
             println!("{}", campaign::summary_text(&s));
             if s.all_ok() {
                 ExitCode::SUCCESS
             } else {
-                ExitCode::from(1)
+                ExitCode::from(ErrorKind::Failed.exit_status())
             }
         }
-        Err(e) => {
-            eprintln!("dembreak: {e}");
-            ExitCode::from(2)
-        }
+        Err(e) => failed(e),
     }
 }
 
@@ -515,12 +516,9 @@ fn main() -> ExitCode {
         } => match campaign::cmd_sim(&scene, out, threads) {
             Ok(r) => match r.outcome {
                 Outcome::Done(_) | Outcome::Skipped(_) => ExitCode::SUCCESS,
-                _ => ExitCode::from(1),
+                _ => ExitCode::from(ErrorKind::Failed.exit_status()),
             },
-            Err(e) => {
-                eprintln!("dembreak: {e}");
-                ExitCode::from(2)
-            }
+            Err(e) => failed(e),
         },
     }
 }

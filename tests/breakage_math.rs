@@ -489,11 +489,14 @@ fn weibull_sample_inverts_survival_and_validates() {
         ("d_ref", WeibullStrength { d_ref: 0.0, ..w }),
     ] {
         let e = bad.validate().unwrap_err();
-        assert!(e.contains(field) && e.contains("> 0"), "{e}");
+        assert!(e.field == field && e.allowed.contains("> 0"), "{e}");
     }
-    assert!(WeibullStrength::new(-3.3, 1.0, 1.0, SizeEffect::None)
-        .unwrap_err()
-        .contains("-3.3"));
+    assert_eq!(
+        WeibullStrength::new(-3.3, 1.0, 1.0, SizeEffect::None)
+            .unwrap_err()
+            .value,
+        "-3.3"
+    );
     let json = serde_json::to_string(&w).unwrap();
     assert!(json.contains("\"volume\""), "{json}");
     assert_eq!(serde_json::from_str::<WeibullStrength>(&json).unwrap(), w);
@@ -675,10 +678,7 @@ fn fragment_particles_inherit_parent_state() {
     let bad = BreakageLimits {
         min_fragment_diameter: -1.0,
     };
-    assert!(bad
-        .validate()
-        .unwrap_err()
-        .contains("min_fragment_diameter"));
+    assert_eq!(bad.validate().unwrap_err().field, "min_fragment_diameter");
     assert_eq!(
         serde_json::from_str::<BreakageLimits>("{}").unwrap(),
         BreakageLimits::default()

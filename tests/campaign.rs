@@ -245,6 +245,15 @@ fn bad_campaigns_are_rejected_before_anything_is_written() {
             vec!["base.loading.servo_gain", "(0, 1]"],
         ),
         (
+            "impossible_void_ratio",
+            base("").replace("n_particles: 150", "n_particles: 150\n    void_ratio: 0.1"),
+            vec![
+                "base.sample.void_ratio",
+                "sample.void_ratio = 0.1",
+                "densest packing of equal spheres",
+            ],
+        ),
+        (
             "unknown_sweep_path",
             base("sweep:\n  numerics.dt_safty: [0.1]\n"),
             vec!["sweep.numerics.dt_safty", "allowed", "dt_safety"],

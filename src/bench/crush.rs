@@ -31,6 +31,7 @@ use super::{pool, process_cpu_seconds};
 use crate::breakage::Criterion;
 use crate::campaign::expand::apply_settings;
 use crate::counters::Counters;
+use crate::error::Error;
 use crate::oedometer::snapshot::{series_row, snapshot};
 use crate::oedometer::{SceneConfig, Simulation};
 use serde::Serialize;
@@ -73,7 +74,7 @@ pub fn crush_config() -> SceneConfig {
 /// Prepares the sample of [`crush_config`] and loads it stage by stage up to
 /// [`CRUSH_START_TARGET`], then writes the checkpoint `dir/crush.ckpt`. Deterministic (the
 /// engine gives bitwise the same result for any thread count), so this reproduces the file.
-pub fn make_crush_checkpoint(dir: &Path, mut log: impl FnMut(&str)) -> Result<PathBuf, String> {
+pub fn make_crush_checkpoint(dir: &Path, mut log: impl FnMut(&str)) -> Result<PathBuf, Error> {
     let mut sim = Simulation::new(crush_config())?;
     log(&format!(
         "prepared: {} grains, e0 = {:.4}",
@@ -82,7 +83,7 @@ pub fn make_crush_checkpoint(dir: &Path, mut log: impl FnMut(&str)) -> Result<Pa
     ));
     while sim.recorded_target() < CRUSH_START_TARGET * (1.0 - 1e-12) {
         let Some(r) = sim.run_stage().cloned() else {
-            return Err(format!("stage failed: {:?}", sim.stop));
+            return Err(Error::Failed(format!("stage failed: {:?}", sim.stop)));
         };
         log(&format!(
             "stage {:.3} MPa: sigma_v {:.3} MPa, e {:.4}, N {}, broken {} (+{}), dt {:.3e} s",
@@ -95,7 +96,10 @@ pub fn make_crush_checkpoint(dir: &Path, mut log: impl FnMut(&str)) -> Result<Pa
             r.dt
         ));
         if sim.is_done() {
-            return Err(format!("stopped before the start stress: {:?}", sim.stop));
+            return Err(Error::Failed(format!(
+                "stopped before the start stress: {:?}",
+                sim.stop
+            )));
         }
     }
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -132,7 +136,7 @@ impl Default for CrushOptions {
 }
 
 /// Parses `KEY=VALUE` (VALUE a YAML scalar) into a setting for [`CrushOptions::settings`].
-pub fn parse_setting(s: &str) -> Result<(String, serde_yaml::Value), String> {
+pub fn parse_setting(s: &str) -> Result<(String, serde_yaml::Value), Error> {
     let (k, v) = s.split_once('=').ok_or_else(|| {
         format!("--set {s}: expected KEY=VALUE, e.g. numerics.fines_inertia_diameter=0.5e-3")
     })?;
@@ -142,9 +146,9 @@ pub fn parse_setting(s: &str) -> Result<(String, serde_yaml::Value), String> {
         || k == "breakage.separation_steps"
         || k.starts_with("breakage.release.");
     if !allowed {
-        return Err(format!(
+        return Err(Error::Input(format!(
             "--set {k}: only numerics.*, loading.*, breakage.separation_steps and breakage.release.* can change on a stored state"
-        ));
+        )));
     }
     let v: serde_yaml::Value =
         serde_yaml::from_str(v.trim()).map_err(|e| format!("--set {k}: value: {e}"))?;
@@ -243,7 +247,7 @@ pub struct CrushResult {
 pub fn run_crush(
     opts: &CrushOptions,
     mut on_stage: impl FnMut(&str) + Send,
-) -> Result<CrushResult, String> {
+) -> Result<CrushResult, Error> {
     let mut sim = Simulation::load_checkpoint(&opts.checkpoint)?;
     if !opts.settings.is_empty() {
         let cfg = apply_settings(&sim.config, &opts.settings)?;
@@ -268,12 +272,12 @@ pub fn run_crush(
     let pool = pool(opts.threads.max(1))?;
     let c0 = process_cpu_seconds();
     let t0 = Instant::now();
-    pool.install(|| -> Result<(), String> {
+    pool.install(|| -> Result<(), Error> {
         for k in 0..opts.stages {
             let rounds_before = sim.world.counters.fragmentation.calls;
             let prev = sim.recorded_target();
             let Some(rec) = sim.run_stage().cloned() else {
-                return Err(format!("stage failed: {:?}", sim.stop));
+                return Err(Error::Failed(format!("stage failed: {:?}", sim.stop)));
             };
             let rounds = sim.world.counters.fragmentation.calls - rounds_before;
             max_rounds = max_rounds.max(rounds);

@@ -113,7 +113,7 @@ impl FeatureVariant {
     }
 
     /// Applies the variant to `w` (a clone of the warmed scene).
-    pub fn apply(self, w: &mut World) -> Result<(), String> {
+    pub fn apply(self, w: &mut World) -> Result<(), Error> {
         use FeatureVariant as V;
         let (mut grav, mut visc, mut fric, mut damp) = (None, None, None, None);
         match self {
@@ -210,7 +210,7 @@ pub fn run_features(
     warmup: u64,
     rounds: usize,
     mut on_run: impl FnMut(&FeatureRun),
-) -> Result<Vec<FeatureRun>, String> {
+) -> Result<Vec<FeatureRun>, Error> {
     let mut base = scene.build()?;
     warm_up(&mut base, threads, warmup)?;
     let pool = pool(threads)?;
@@ -227,16 +227,14 @@ pub fn run_features(
         for v in order {
             let mut w = base.clone();
             v.apply(&mut w)?;
-            let (wall, cpu) = pool
-                .install(|| -> Result<(f64, Option<f64>), StepError> {
-                    v.run(&mut w, 20)?;
-                    let c0 = process_cpu_seconds();
-                    let t0 = Instant::now();
-                    v.run(&mut w, steps)?;
-                    let wall = t0.elapsed().as_secs_f64();
-                    Ok((wall, c0.zip(process_cpu_seconds()).map(|(a, b)| b - a)))
-                })
-                .map_err(|e| e.to_string())?;
+            let (wall, cpu) = pool.install(|| -> Result<(f64, Option<f64>), StepError> {
+                v.run(&mut w, 20)?;
+                let c0 = process_cpu_seconds();
+                let t0 = Instant::now();
+                v.run(&mut w, steps)?;
+                let wall = t0.elapsed().as_secs_f64();
+                Ok((wall, c0.zip(process_cpu_seconds()).map(|(a, b)| b - a)))
+            })?;
             let r = FeatureRun {
                 variant: v,
                 label: v.label().into(),

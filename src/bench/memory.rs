@@ -35,7 +35,7 @@ pub struct MemoryPoint {
 
 /// In this process: builds `scene`, runs `steps` steps on one thread and reads the peak and
 /// current resident sets. Meant for a fresh process (peak RSS is process-wide).
-pub fn memory_child(scene: Scene, steps: u64) -> Result<MemoryPoint, String> {
+pub fn memory_child(scene: Scene, steps: u64) -> Result<MemoryPoint, Error> {
     let mut w = scene.build()?;
     warm_up(&mut w, 1, steps)?;
     let hwm = proc_status_kib("VmHWM").ok_or("no VmHWM in /proc/self/status")?;
@@ -58,7 +58,7 @@ pub fn memory_run(
     scenes: &[Scene],
     steps: u64,
     mut on_point: impl FnMut(&MemoryPoint),
-) -> Result<Vec<MemoryPoint>, String> {
+) -> Result<Vec<MemoryPoint>, Error> {
     let mut out = Vec::new();
     for s in scenes {
         let o = std::process::Command::new(exe)
@@ -72,11 +72,11 @@ pub fn memory_run(
             .output()
             .map_err(|e| format!("{}: {e}", exe.display()))?;
         if !o.status.success() {
-            return Err(format!(
+            return Err(Error::Failed(format!(
                 "memory child for scene {}: {}",
                 s.key(),
                 String::from_utf8_lossy(&o.stderr)
-            ));
+            )));
         }
         let text = String::from_utf8_lossy(&o.stdout);
         let line = text.lines().last().unwrap_or("");

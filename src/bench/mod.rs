@@ -16,6 +16,7 @@
 //! untimed run on one thread ([`profile_scene`]).
 
 use crate::counters::Counters;
+use crate::error::Error;
 use crate::pipeline::{StepError, World};
 use crate::scenes;
 use serde::Serialize;
@@ -71,7 +72,7 @@ impl Scene {
     /// Parses a comma-separated list of `a`, `b`, `c`, `d`, `nN` (a lattice box of N spheres,
     /// N an integer such as `n10000` or `n1e4`), `all` (a, b, c), `scaling` (n1e3, n1e4,
     /// n1e5) and `sizes` (b, n1e4, c, d). Duplicates are dropped.
-    pub fn parse_list(s: &str) -> Result<Vec<Scene>, String> {
+    pub fn parse_list(s: &str) -> Result<Vec<Scene>, Error> {
         let mut out = Vec::new();
         for t in s.split(',').map(str::trim).filter(|t| !t.is_empty()) {
             match t {
@@ -131,14 +132,14 @@ impl Scene {
     }
 
     /// Builds the scene at its starting state (static, stressed packing).
-    pub fn build(self) -> Result<World, String> {
-        match self {
-            Scene::Peer857 => scenes::peer_oedometer(857),
-            Scene::Peer20000 => scenes::peer_oedometer(20000),
-            Scene::Poly16 => scenes::poly_oedometer(),
-            Scene::Poly32 => scenes::poly32_oedometer(),
-            Scene::Lattice(n) => scenes::lattice_box(&scenes::LatticeSpec::benchmark(n)?),
-        }
+    pub fn build(self) -> Result<World, Error> {
+        Ok(match self {
+            Scene::Peer857 => scenes::peer_oedometer(857)?,
+            Scene::Peer20000 => scenes::peer_oedometer(20000)?,
+            Scene::Poly16 => scenes::poly_oedometer()?,
+            Scene::Poly32 => scenes::poly32_oedometer()?,
+            Scene::Lattice(n) => scenes::lattice_box(&scenes::LatticeSpec::benchmark(n)?)?,
+        })
     }
 
     /// Untimed warm-up steps before the timed phase (the peers' protocol for a and b; 1 000
@@ -288,18 +289,16 @@ pub fn process_cpu_seconds() -> Option<f64> {
     Some((ut + st) / 100.0)
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+fn pool(threads: usize) -> Result<rayon::ThreadPool, Error> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| format!("thread pool of {threads}: {e}"))
+        .map_err(|e| Error::Input(format!("thread pool of {threads}: {e}")))
 }
 
 /// Runs `steps` untimed steps in a pool of `threads` threads.
-pub fn warm_up(world: &mut World, threads: usize, steps: u64) -> Result<(), String> {
-    pool(threads)?
-        .install(|| world.run(steps))
-        .map_err(|e| e.to_string())
+pub fn warm_up(world: &mut World, threads: usize, steps: u64) -> Result<(), Error> {
+    Ok(pool(threads)?.install(|| world.run(steps))?)
 }
 
 /// Times `steps` steps of `world` in a pool of `threads` threads, in `chunks` equal runs
@@ -311,7 +310,7 @@ pub fn time_scene(
     steps: u64,
     warmup_steps: u64,
     chunks: u64,
-) -> Result<BenchResult, String> {
+) -> Result<BenchResult, Error> {
     let pool = pool(threads)?;
     let chunks = chunks.clamp(1, steps.max(1));
     let start_stress = scenes::platen_stress(world);
@@ -340,8 +339,7 @@ pub fn time_scene(
             listed += world.pairs.len() as f64;
         }
         Ok(())
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     let k = chunks as f64;
     let wall_s = wall.as_secs_f64();
     Ok(BenchResult {
@@ -440,7 +438,7 @@ pub fn profile_scene(
     world: &World,
     threads: usize,
     steps: u64,
-) -> Result<Profile, String> {
+) -> Result<Profile, Error> {
     let mut w = world.clone();
     w.counters = Counters {
         enabled: true,
@@ -448,7 +446,7 @@ pub fn profile_scene(
     };
     let pool = pool(threads)?;
     let t0 = Instant::now();
-    pool.install(|| w.run(steps)).map_err(|e| e.to_string())?;
+    pool.install(|| w.run(steps))?;
     let wall_s = t0.elapsed().as_secs_f64();
     Ok(Profile {
         scene: scene.key(),
@@ -476,7 +474,7 @@ pub fn run_bench(
     opts: &BenchOptions,
     mut on_result: impl FnMut(&BenchResult),
     mut on_profile: impl FnMut(&Profile, Option<f64>),
-) -> Result<BenchReport, String> {
+) -> Result<BenchReport, Error> {
     let mut report = BenchReport::default();
     let max_t = opts.threads.iter().copied().max().unwrap_or(1).max(1);
     for &scene in &opts.scenes {

@@ -117,7 +117,7 @@ pub fn run_rounds(
     opts: &BenchOptions,
     rounds: usize,
     mut on_result: impl FnMut(usize, &BenchResult),
-) -> Result<Vec<Series>, String> {
+) -> Result<Vec<Series>, Error> {
     let max_t = opts.threads.iter().copied().max().unwrap_or(1).max(1);
     let mut warmed = Vec::new();
     for &scene in &opts.scenes {

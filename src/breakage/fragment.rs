@@ -1,6 +1,7 @@
 //! Replacement of a broken sphere by two equal spheres of the same total volume.
 
 use crate::dynamics::particles::{NewParticle, ParticleSet};
+use crate::error::InvalidValue;
 use crate::math::*;
 use serde::{Deserialize, Serialize};
 
@@ -114,14 +115,17 @@ pub struct BreakageLimits {
 }
 
 impl BreakageLimits {
-    /// Checks the parameters; the error names the field, its value and the allowed range.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the parameters; the error names the field (without a section: the caller adds
+    /// it), its value and the allowed range.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         let v = self.min_fragment_diameter;
         if v.is_finite() && v >= 0.0 {
             Ok(())
         } else {
-            Err(format!(
-                "breakage.min_fragment_diameter = {v} is out of range: it must be finite and >= 0 (m)"
+            Err(InvalidValue::new(
+                "min_fragment_diameter",
+                v,
+                "must be finite and >= 0 (m)",
             ))
         }
     }

@@ -2,6 +2,7 @@
 //! uniform numbers.
 
 use super::criteria::Criterion;
+use crate::error::InvalidValue;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -46,7 +47,7 @@ impl WeibullStrength {
         sigma0_ref: f64,
         d_ref: f64,
         size_effect: SizeEffect,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, InvalidValue> {
         let w = Self {
             modulus,
             sigma0_ref,
@@ -67,7 +68,7 @@ impl WeibullStrength {
         d_ref: f64,
         modulus: f64,
         size_effect: SizeEffect,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, InvalidValue> {
         Self::new(
             modulus,
             criterion.reference_strength(fmax_strength),
@@ -76,15 +77,14 @@ impl WeibullStrength {
         )
     }
 
-    /// Checks the parameters; the error names the field, its value and the allowed range.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the parameters; the error names the field (without a section: the caller adds
+    /// it), its value and the allowed range.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         let check = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!(
-                    "weibull.{name} = {v} is out of range: it must be finite and > 0"
-                ))
+                Err(InvalidValue::new(name, v, "must be finite and > 0"))
             }
         };
         check("modulus", self.modulus)?;

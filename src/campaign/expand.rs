@@ -8,7 +8,7 @@
 //! Numbers are written shortest: integers as integers, 1e-3 <= |x| < 1e6 in decimal, others
 //! in exponent form (`1e-9`, `2.5e7`).
 
-use super::spec::{is_plain_name, scene_error, CampaignSpec, SpecError};
+use super::spec::{is_plain_name, CampaignSpec, SpecError};
 use crate::breakage::Criterion;
 use crate::oedometer::SceneConfig;
 use serde::Serialize;
@@ -185,7 +185,7 @@ impl Campaign {
         let err = |path: String, msg: String| SpecError::new(file, path, msg);
         spec.base
             .validate()
-            .map_err(|m| scene_error(file, "base.", &m))?;
+            .map_err(|e| SpecError::invalid(file, "base.", e))?;
         let criteria =
             match &spec.criteria {
                 Some(c) if c.is_empty() => return Err(err(

@@ -27,6 +27,7 @@ pub use runner::{
 pub use spec::{CampaignSpec, SpecError};
 pub use status::{campaign_status, checkpoint_stage, SimState, SimStatus, StageInProgress};
 
+use crate::error::Error;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -79,8 +80,8 @@ pub fn make_progress(c: &Campaign, log: bool) -> Box<dyn Progress> {
 
 /// `dembreak validate FILE`: parses, expands and checks the campaign; returns a report (the
 /// simulations and the hash) or the first error.
-pub fn cmd_validate(file: &Path) -> Result<String, String> {
-    let (c, _) = Campaign::load(file).map_err(|e| e.to_string())?;
+pub fn cmd_validate(file: &Path) -> Result<String, Error> {
+    let (c, _) = Campaign::load(file)?;
     let mut s = format!(
         "{}: OK: campaign {}, {} simulations, hash {}\n",
         file.display(),
@@ -125,12 +126,12 @@ pub fn cmd_run(
     extend: bool,
     log: bool,
     sim: Option<&str>,
-) -> Result<RunSummary, String> {
-    let (c, text) = Campaign::load(file).map_err(|e| e.to_string())?;
+) -> Result<RunSummary, Error> {
+    let (c, text) = Campaign::load(file)?;
     let out = out.unwrap_or_else(|| default_out(&c));
     let only = sim.map(|s| select_simulation(&c, s)).transpose()?;
     let progress = make_progress(&c, log);
-    run_campaign(
+    Ok(run_campaign(
         &c,
         &text,
         &RunOptions {
@@ -141,21 +142,21 @@ pub fn cmd_run(
             only,
         },
         progress.as_ref(),
-    )
+    )?)
 }
 
 /// `dembreak resume DIR`: runs the campaign stored in `DIR/campaign.yaml` into `DIR`.
-pub fn cmd_resume(dir: &Path, threads: usize, log: bool) -> Result<RunSummary, String> {
+pub fn cmd_resume(dir: &Path, threads: usize, log: bool) -> Result<RunSummary, Error> {
     let file = dir.join(CAMPAIGN_COPY);
     if !file.exists() {
-        return Err(format!(
+        return Err(Error::Input(format!(
             "{}: not a campaign folder (no {CAMPAIGN_COPY})",
             dir.display()
-        ));
+        )));
     }
-    let (c, text) = Campaign::load(&file).map_err(|e| e.to_string())?;
+    let (c, text) = Campaign::load(&file)?;
     let progress = make_progress(&c, log);
-    run_campaign(
+    Ok(run_campaign(
         &c,
         &text,
         &RunOptions {
@@ -166,11 +167,11 @@ pub fn cmd_resume(dir: &Path, threads: usize, log: bool) -> Result<RunSummary, S
             only: None,
         },
         progress.as_ref(),
-    )
+    )?)
 }
 
 /// `dembreak status DIR`: one line per simulation.
-pub fn cmd_status(dir: &Path) -> Result<String, String> {
+pub fn cmd_status(dir: &Path) -> Result<String, Error> {
     let st = campaign_status(dir)?;
     let mut s = String::new();
     for x in &st {
@@ -197,8 +198,8 @@ pub fn cmd_sim(
     scene_file: &Path,
     out: Option<PathBuf>,
     threads: usize,
-) -> Result<SimResult, String> {
-    let scene = spec::load_scene(scene_file).map_err(|e| e.to_string())?;
+) -> Result<SimResult, Error> {
+    let scene = spec::load_scene(scene_file)?;
     let stem = scene_file
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -219,7 +220,7 @@ pub fn cmd_sim(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(runner::thread_count(threads))
         .build()
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| Error::Input(e.to_string()))?;
     let progress = LogProgress::default();
     Ok(pool.install(|| run_simulation(&name, &scene, out.as_deref(), &progress)))
 }

@@ -17,6 +17,7 @@
 //! ```
 
 use crate::breakage::Criterion;
+use crate::error::InvalidValue;
 use crate::oedometer::SceneConfig;
 use serde::Deserialize;
 use std::fmt;
@@ -33,6 +34,9 @@ pub struct SpecError {
     pub path: String,
     /// What is wrong and what is allowed.
     pub message: String,
+    /// The scene's value behind the message (its field without the campaign's prefix, the
+    /// value and what is allowed), when the scene's check found it.
+    pub invalid: Option<Box<InvalidValue>>,
 }
 
 impl SpecError {
@@ -42,6 +46,19 @@ impl SpecError {
             file: file.to_path_buf(),
             path: path.into(),
             message: message.into(),
+            invalid: None,
+        }
+    }
+
+    /// A value the scene's check refused ([`SceneConfig::validate`]), at key path `prefix` +
+    /// its field (`prefix` is where the scene sits in the file: `base.`, or empty for a scene
+    /// file).
+    pub fn invalid(file: &Path, prefix: &str, e: InvalidValue) -> Self {
+        Self {
+            file: file.to_path_buf(),
+            path: format!("{prefix}{}", e.field),
+            message: e.to_string(),
+            invalid: Some(Box::new(e)),
         }
     }
 }
@@ -162,19 +179,10 @@ impl CampaignSpec {
 pub fn load_scene(file: &Path) -> Result<SceneConfig, SpecError> {
     let text = read_text(file)?;
     let scene: SceneConfig = from_yaml_str(file, &text)?;
-    scene.validate().map_err(|m| scene_error(file, "", &m))?;
+    scene
+        .validate()
+        .map_err(|e| SpecError::invalid(file, "", e))?;
     Ok(scene)
-}
-
-/// A [`SceneConfig::validate`] message (`"<key path> = <value>: <rule>"`) as a [`SpecError`]
-/// whose key path is `prefix` + the scene's key path.
-pub fn scene_error(file: &Path, prefix: &str, message: &str) -> SpecError {
-    match message.split_once(" = ") {
-        Some((key, rest)) if !key.contains(' ') => {
-            SpecError::new(file, format!("{prefix}{key}"), format!("{key} = {rest}"))
-        }
-        _ => SpecError::new(file, prefix.trim_end_matches('.'), message),
-    }
 }
 
 #[cfg(test)]
@@ -211,12 +219,16 @@ mod tests {
 
     #[test]
     fn scene_errors_keep_the_key_path() {
-        let e = scene_error(
+        let e = SpecError::invalid(
             Path::new("c.yaml"),
             "base.",
-            "loading.servo_gain = 2: must lie in (0, 1]",
+            InvalidValue::new("loading.servo_gain", 2, "must lie in (0, 1]"),
         );
         assert_eq!(e.path, "base.loading.servo_gain");
-        assert!(e.to_string().contains("(0, 1]"));
+        assert_eq!(
+            e.to_string(),
+            "c.yaml: base.loading.servo_gain: loading.servo_gain = 2: must lie in (0, 1]"
+        );
+        assert_eq!(e.invalid.map(|v| v.value), Some("2".to_string()));
     }
 }

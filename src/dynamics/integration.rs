@@ -1,5 +1,6 @@
 //! Integration parameters: time step, damping, body forces, neighbour skin.
 
+use crate::error::InvalidValue;
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -57,48 +58,61 @@ impl Default for IntegrationParameters {
 }
 
 impl IntegrationParameters {
-    /// Checks the ranges of every field; the error names the field, its value and what is allowed.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the ranges of every field; the error names the field (without a section: the
+    /// caller adds `numerics.`), its value and what is allowed.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         if !(self.dt_safety > 0.0 && self.dt_safety <= 1.0) {
-            return Err(format!(
-                "numerics.dt_safety = {}: must lie in (0, 1]",
-                self.dt_safety
+            return Err(InvalidValue::new(
+                "dt_safety",
+                self.dt_safety,
+                "must lie in (0, 1]",
             ));
         }
         if let Some(dt) = self.dt_fixed {
             if !(dt > 0.0 && dt.is_finite()) {
-                return Err(format!(
-                    "numerics.dt_fixed = {dt}: must be a finite positive time step (s)"
+                return Err(InvalidValue::new(
+                    "dt_fixed",
+                    dt,
+                    "must be a finite positive time step (s)",
                 ));
             }
         }
         if !(self.density_scale >= 1.0 && self.density_scale.is_finite()) {
-            return Err(format!(
-                "numerics.density_scale = {}: must be a finite number >= 1",
-                self.density_scale
+            return Err(InvalidValue::new(
+                "density_scale",
+                self.density_scale,
+                "must be a finite number >= 1",
             ));
         }
         if !(self.local_damping >= 0.0 && self.local_damping < 1.0) {
-            return Err(format!(
-                "numerics.local_damping = {}: must lie in [0, 1)",
-                self.local_damping
+            return Err(InvalidValue::new(
+                "local_damping",
+                self.local_damping,
+                "must lie in [0, 1)",
             ));
         }
         if let Some(g) = self.gravity {
             if !crate::math::is_finite(g) {
-                return Err(format!("numerics.gravity = {g:?}: must be finite (m/s2)"));
+                return Err(InvalidValue::new(
+                    "gravity",
+                    format!("{g:?}"),
+                    "must be finite (m/s2)",
+                ));
             }
         }
         if !(self.skin_factor > 0.0 && self.skin_factor.is_finite()) {
-            return Err(format!(
-                "numerics.skin_factor = {}: must be a finite positive number",
-                self.skin_factor
+            return Err(InvalidValue::new(
+                "skin_factor",
+                self.skin_factor,
+                "must be a finite positive number",
             ));
         }
         if let Some(d) = self.fines_inertia_diameter {
             if !(d > 0.0 && d.is_finite()) {
-                return Err(format!(
-                    "numerics.fines_inertia_diameter = {d}: must be a finite diameter > 0 (m), or null (off)"
+                return Err(InvalidValue::new(
+                    "fines_inertia_diameter",
+                    d,
+                    "must be a finite diameter > 0 (m), or null (off)",
                 ));
             }
         }

@@ -1,6 +1,7 @@
 //! Material constants of the grains (one material per scene) and the derived effective
 //! moduli of Hertz–Mindlin contact mechanics.
 
+use crate::error::InvalidValue;
 use serde::{Deserialize, Serialize};
 
 /// Elastic and frictional properties of the grains.
@@ -61,36 +62,43 @@ impl Material {
             / (0.1631 * self.poisson_ratio + 0.8766)
     }
 
-    /// Checks the ranges of every field; the error names the field, its value and what is allowed.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the ranges of every field; the error names the field (without a section: the
+    /// caller adds `material.`), its value and what is allowed.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
         if !(self.shear_modulus > 0.0 && self.shear_modulus.is_finite()) {
-            return Err(format!(
-                "material.shear_modulus = {}: must be a finite positive number (Pa)",
-                self.shear_modulus
+            return Err(InvalidValue::new(
+                "shear_modulus",
+                self.shear_modulus,
+                "must be a finite positive number (Pa)",
             ));
         }
         if !(self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5) {
-            return Err(format!(
-                "material.poisson_ratio = {}: must lie in (-1, 0.5)",
-                self.poisson_ratio
+            return Err(InvalidValue::new(
+                "poisson_ratio",
+                self.poisson_ratio,
+                "must lie in (-1, 0.5)",
             ));
         }
         if !(self.density > 0.0 && self.density.is_finite()) {
-            return Err(format!(
-                "material.density = {}: must be a finite positive number (kg/m3)",
-                self.density
+            return Err(InvalidValue::new(
+                "density",
+                self.density,
+                "must be a finite positive number (kg/m3)",
             ));
         }
         if !(self.friction >= 0.0 && self.friction.is_finite()) {
-            return Err(format!(
-                "material.friction = {}: must be a finite number >= 0",
-                self.friction
+            return Err(InvalidValue::new(
+                "friction",
+                self.friction,
+                "must be a finite number >= 0",
             ));
         }
         if let Some(e) = self.restitution {
             if !(e > 0.0 && e <= 1.0) {
-                return Err(format!(
-                    "material.restitution = {e}: must lie in (0, 1] (omit it for no viscous damping)"
+                return Err(InvalidValue::new(
+                    "restitution",
+                    e,
+                    "must lie in (0, 1] (omit it for no viscous damping)",
                 ));
             }
         }

@@ -7,6 +7,7 @@
 
 use crate::breakage::{Criterion, SizeEffect};
 use crate::dynamics::{IntegrationParameters, Material};
+use crate::error::InvalidValue;
 use serde::{Deserialize, Serialize};
 
 /// One simulation: sample, material, loading, breakage, numerics, stop and output.
@@ -344,49 +345,39 @@ impl Default for OutputConfig {
     }
 }
 
-fn positive(path: &str, v: f64) -> Result<(), String> {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err(format!("{path} = {v}: must be a finite number > 0"))
-    }
+fn positive(path: &str, v: f64) -> Result<(), InvalidValue> {
+    InvalidValue::check_positive(path, v, "")
 }
 
-fn in_range(path: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<(), String> {
+fn in_range(path: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<(), InvalidValue> {
     if v >= lo && v <= hi {
         Ok(())
     } else {
-        Err(format!("{path} = {v}: must lie in {what}"))
+        Err(InvalidValue::new(path, v, format!("must lie in {what}")))
     }
 }
 
+fn at_least_one(path: &str, n: u64) -> Result<(), InvalidValue> {
+    if n == 0 {
+        Err(InvalidValue::new(path, 0, "must be at least 1"))
+    } else {
+        Ok(())
+    }
+}
+
+/// Smallest void ratio of any packing of equal spheres: that of the densest one (face-centred
+/// cubic, solid fraction pi / sqrt(18) = 0.7405), e = sqrt(18) / pi - 1 = 0.3505. A sample of
+/// equal spheres prepared to a lower void ratio cannot exist.
+pub const DENSEST_PACKING_VOID_RATIO: f64 = 0.350_474_474_235_659_14;
+
 impl SceneConfig {
-    /// Checks every value; the error names the key path, the value and what is allowed.
-    pub fn validate(&self) -> Result<(), String> {
-        let s = &self.sample;
-        if s.n_particles == 0 {
-            return Err("sample.n_particles = 0: must be at least 1".into());
-        }
-        positive("sample.diameter", s.diameter)?;
-        positive("sample.cylinder_diameter", s.cylinder_diameter)?;
-        if s.cylinder_diameter <= s.diameter {
-            return Err(format!(
-                "sample.cylinder_diameter = {}: must exceed sample.diameter = {}",
-                s.cylinder_diameter, s.diameter
-            ));
-        }
-        positive("sample.void_ratio", s.void_ratio)?;
-        in_range(
-            "sample.insertion_solid_fraction",
-            s.insertion_solid_fraction,
-            1e-6,
-            0.35,
-            "(0, 0.35]",
-        )?;
-        positive("sample.prep_platen_speed", s.prep_platen_speed)?;
-        in_range("sample.prep_damping", s.prep_damping, 0.0, 0.999, "[0, 1)")?;
-        positive("sample.prep_max_stress", s.prep_max_stress)?;
-        self.material.validate()?;
+    /// Checks every value, and that the scene can exist (a sample looser than the densest
+    /// packing of spheres); the error names the key path, the value and what is allowed.
+    pub fn validate(&self) -> Result<(), InvalidValue> {
+        self.validate_sample()?;
+        self.material
+            .validate()
+            .map_err(|e| e.in_section("material"))?;
         in_range(
             "walls.cylinder_friction",
             self.walls.cylinder_friction,
@@ -401,6 +392,51 @@ impl SceneConfig {
             f64::MAX,
             "[0, inf)",
         )?;
+        self.validate_loading()?;
+        self.validate_breakage()?;
+        self.numerics
+            .integration()
+            .validate()
+            .map_err(|e| e.in_section("numerics"))?;
+        self.validate_stop_and_output()
+    }
+
+    fn validate_sample(&self) -> Result<(), InvalidValue> {
+        let s = &self.sample;
+        at_least_one("sample.n_particles", s.n_particles as u64)?;
+        positive("sample.diameter", s.diameter)?;
+        positive("sample.cylinder_diameter", s.cylinder_diameter)?;
+        if s.cylinder_diameter <= s.diameter {
+            return Err(InvalidValue::new(
+                "sample.cylinder_diameter",
+                s.cylinder_diameter,
+                format!("must exceed sample.diameter = {}", s.diameter),
+            ));
+        }
+        positive("sample.void_ratio", s.void_ratio)?;
+        if s.void_ratio < DENSEST_PACKING_VOID_RATIO {
+            return Err(InvalidValue::new(
+                "sample.void_ratio",
+                s.void_ratio,
+                format!(
+                    "must be at least {DENSEST_PACKING_VOID_RATIO:.4}, the void ratio of the \
+                     densest packing of equal spheres (no sample of spheres is denser)"
+                ),
+            ));
+        }
+        in_range(
+            "sample.insertion_solid_fraction",
+            s.insertion_solid_fraction,
+            1e-6,
+            0.35,
+            "(0, 0.35]",
+        )?;
+        positive("sample.prep_platen_speed", s.prep_platen_speed)?;
+        in_range("sample.prep_damping", s.prep_damping, 0.0, 0.999, "[0, 1)")?;
+        positive("sample.prep_max_stress", s.prep_max_stress)
+    }
+
+    fn validate_loading(&self) -> Result<(), InvalidValue> {
         let l = &self.loading;
         positive("loading.stress_increment", l.stress_increment)?;
         positive("loading.max_platen_speed", l.max_platen_speed)?;
@@ -410,19 +446,16 @@ impl SceneConfig {
             "loading.unbalanced_force_tolerance",
             l.unbalanced_force_tolerance,
         )?;
-        if l.check_interval == 0 {
-            return Err("loading.check_interval = 0: must be at least 1".into());
-        }
-        if l.max_equilibrium_steps == 0 {
-            return Err("loading.max_equilibrium_steps = 0: must be at least 1".into());
-        }
+        at_least_one("loading.check_interval", l.check_interval)?;
+        at_least_one("loading.max_equilibrium_steps", l.max_equilibrium_steps)
+    }
+
+    fn validate_breakage(&self) -> Result<(), InvalidValue> {
         let b = &self.breakage;
         positive("breakage.weibull_modulus", b.weibull_modulus)?;
         positive("breakage.fmax_strength", b.fmax_strength)?;
         positive("breakage.reference_diameter", b.reference_diameter)?;
-        if b.release.steps == 0 {
-            return Err("breakage.release.steps = 0: must be at least 1".into());
-        }
+        at_least_one("breakage.release.steps", b.release.steps)?;
         positive(
             "breakage.release.force_cap_factor",
             b.release.force_cap_factor,
@@ -430,7 +463,10 @@ impl SceneConfig {
         if let Some(d) = b.min_diameter {
             positive("breakage.min_diameter", d)?;
         }
-        self.numerics.integration().validate()?;
+        Ok(())
+    }
+
+    fn validate_stop_and_output(&self) -> Result<(), InvalidValue> {
         positive("stop.max_stress", self.stop.max_stress)?;
         in_range(
             "stop.min_time_step",
@@ -439,14 +475,11 @@ impl SceneConfig {
             f64::MAX,
             "[0, inf)",
         )?;
-        if self.stop.max_particles == 0 {
-            return Err("stop.max_particles = 0: must be at least 1".into());
-        }
+        at_least_one("stop.max_particles", self.stop.max_particles as u64)?;
         if let Some(w) = self.stop.wall_clock_s {
             positive("stop.wall_clock_s", w)?;
         }
-        positive("output.snapshot_interval", self.output.snapshot_interval)?;
-        Ok(())
+        positive("output.snapshot_interval", self.output.snapshot_interval)
     }
 
     /// Height of the prepared sample, h = V_s (1 + e) / A, m.

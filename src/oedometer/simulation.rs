@@ -16,6 +16,7 @@ use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain
 use crate::breakage::inherit::inherited_overlaps;
 use crate::breakage::{principal_stresses, WeibullStrength};
 use crate::dynamics::particles::NewParticle;
+use crate::error::InvalidValue;
 use crate::geometry::volume::{solid_volume, SolidVolume};
 use crate::pipeline::world::SiblingRelease;
 use crate::pipeline::{StepError, World, WorldState};
@@ -195,7 +196,7 @@ const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT03";
 const CHECKPOINT_MAGIC_V2: &[u8; 8] = b"DBCKPT02";
 
 /// The strength distribution of a scene's criterion (None when breakage is off).
-fn strength_distribution(cfg: &SceneConfig) -> Result<Option<WeibullStrength>, String> {
+fn strength_distribution(cfg: &SceneConfig) -> Result<Option<WeibullStrength>, InvalidValue> {
     let b = &cfg.breakage;
     if !b.enabled {
         return Ok(None);

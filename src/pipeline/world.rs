@@ -24,6 +24,7 @@ use crate::dynamics::contact_law::ContactLaw;
 use crate::dynamics::integration::fines_inertia_factor;
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::{IntegrationParameters, Material, ParticleSet};
+use crate::error::InvalidValue;
 use crate::geometry::{HierarchicalGrid, PairList, Wall, WallShape};
 use crate::math::*;
 use rayon::prelude::*;
@@ -160,20 +161,21 @@ pub struct World {
 }
 
 impl World {
-    /// An empty world. Fails with a message naming the offending field if a parameter is out
-    /// of range.
+    /// An empty world. Fails with the offending field (`material.*`, `params.*`,
+    /// `walls[k].*`) if a parameter is out of range.
     pub fn new(
         material: Material,
         params: IntegrationParameters,
         walls: Vec<Wall>,
-    ) -> Result<Self, String> {
-        material.validate()?;
-        params.validate()?;
+    ) -> Result<Self, InvalidValue> {
+        material.validate().map_err(|e| e.in_section("material"))?;
+        params.validate().map_err(|e| e.in_section("params"))?;
         for (k, w) in walls.iter().enumerate() {
             if !(w.friction >= 0.0 && w.friction.is_finite()) {
-                return Err(format!(
-                    "walls[{k}].friction = {}: must be a finite number >= 0",
-                    w.friction
+                return Err(InvalidValue::new(
+                    format!("walls[{k}].friction"),
+                    w.friction,
+                    "must be a finite number >= 0",
                 ));
             }
         }
@@ -468,8 +470,8 @@ impl World {
     }
 
     /// Replaces the grain material (e.g. friction restored after sample preparation).
-    pub fn set_material(&mut self, material: Material) -> Result<(), String> {
-        material.validate()?;
+    pub fn set_material(&mut self, material: Material) -> Result<(), InvalidValue> {
+        material.validate().map_err(|e| e.in_section("material"))?;
         self.particles.density = material.density;
         self.law = ContactLaw::new(&material);
         self.material = material;
@@ -479,8 +481,8 @@ impl World {
     }
 
     /// Replaces the integration parameters (density scale and time step are re-derived).
-    pub fn set_params(&mut self, params: IntegrationParameters) -> Result<(), String> {
-        params.validate()?;
+    pub fn set_params(&mut self, params: IntegrationParameters) -> Result<(), InvalidValue> {
+        params.validate().map_err(|e| e.in_section("params"))?;
         if params.density_scale != self.particles.density_scale
             || params.fines_inertia_radius() != self.particles.fines_inertia_radius
         {
