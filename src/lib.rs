@@ -12,6 +12,7 @@
 //! - [`oedometer`]: the paper's experiment (sample, servo loading, breakage procedure);
 //! - [`io`]: HDF5 output of a simulation (series, snapshots, crash-safe writes);
 //! - [`campaign`]: campaigns of simulations from YAML (expansion, runner, resume, status);
+//! - [`cli`]: the `dembreak` command line (parse, dispatch, render, exit status);
 //! - [`analysis`]: metrics of finished simulations read from their HDF5 files (`dembreak summary`);
 //! - [`counters`]: timing of each stage;
 //! - [`error`]: the typed errors (a value outside what is allowed, bad input or a failed
@@ -23,6 +24,7 @@ pub mod analysis;
 pub mod bench;
 pub mod breakage;
 pub mod campaign;
+pub mod cli;
 pub mod counters;
 pub mod dynamics;
 pub mod error;

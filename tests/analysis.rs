@@ -1,4 +1,5 @@
-//! The analysis metrics on synthetic data with known answers, `summary_main` over a folder of
+//! The analysis metrics on synthetic data with known answers, `dembreak summary`
+//! ([`dembreak::cli::summary`]) over a folder of
 //! synthetic HDF5 files written with the io writer, and `scripts/figures.py` on that folder.
 
 use std::path::{Path, PathBuf};
@@ -6,9 +7,10 @@ use std::path::{Path, PathBuf};
 use dembreak::analysis::metrics::{interpolate, mean_std};
 use dembreak::analysis::{
     compression_law_slope, fractal_dimension, linear_fit, ncl_fit, proportional_fit,
-    size_class_counts, summary_main, yield_point,
+    size_class_counts, yield_point,
 };
 use dembreak::breakage::{Criterion, SizeEffect, WeibullStrength};
+use dembreak::cli::summary as summary_main;
 use dembreak::io::{
     ContactSnapshot, ParticleSnapshot, RunInfo, SeriesRow, SimulationFile, SizeClasses, Snapshot,
     Status, NO_PARENT,

@@ -4,7 +4,8 @@
 //!
 //! - [`metrics`]: the metric functions on plain arrays (fits with their rules);
 //! - [`summary`]: reading a folder of `*.h5` files, per-simulation and per-group summaries,
-//!   JSON and table output ([`summary_main`]).
+//!   JSON and table output ([`summary_json`], [`summary_table`]; `dembreak summary` is
+//!   [`crate::cli::summary`]).
 //!
 //! Every metric's definition and method: `docs/analysis.md`. Units are SI (Pa, J/m^2, s).
 
@@ -16,6 +17,6 @@ pub use metrics::{
     size_class_counts, yield_point, FractalFit, LineFit, ProportionalFit, YieldFit,
 };
 pub use summary::{
-    group_summaries, summarize_dir, summarize_file, summary_json, summary_main, summary_table,
-    GroupSummary, SimulationSummary, SnapshotMetrics,
+    group_summaries, summarize_dir, summarize_file, summary_json, summary_table, GroupSummary,
+    SimulationSummary, SnapshotMetrics,
 };

@@ -708,18 +708,3 @@ pub fn summary_table(sims: &[SimulationSummary], groups: &[GroupSummary]) -> Str
     }
     text
 }
-
-/// `dembreak summary DIR [--json]`: the metrics of every `*.h5` of `dir` and their mean and
-/// spread across seeds, as a JSON array (`json`) or an aligned table. Errors: `dir` unreadable.
-/// A folder without simulation files gives `[]` (JSON) or a one-line message.
-pub fn summary_main(dir: &Path, json: bool) -> Result<String, String> {
-    let sims = summarize_dir(dir)?;
-    let groups = group_summaries(&sims);
-    if json {
-        return Ok(summary_json(&sims, &groups));
-    }
-    if sims.is_empty() {
-        return Ok(format!("no simulation files (*.h5) in {}\n", dir.display()));
-    }
-    Ok(summary_table(&sims, &groups))
-}

@@ -181,270 +181,16 @@ impl Campaign {
     /// Expands and checks a parsed campaign. Every value is checked before anything runs:
     /// non-empty lists, moduli > 0, sweep paths that exist and hold scalars, values of the
     /// right type, every resolved scene valid ([`SceneConfig::validate`]), unique names.
+    /// The steps: the base scene, the lists ([`lists`]), the sweeps ([`sweeps`]), the
+    /// variants ([`variants`]), then their product ([`product`]).
     pub fn from_spec(file: &Path, spec: &CampaignSpec) -> Result<Self, SpecError> {
-        let err = |path: String, msg: String| SpecError::new(file, path, msg);
         spec.base
             .validate()
             .map_err(|e| SpecError::invalid(file, "base.", e))?;
-        let criteria =
-            match &spec.criteria {
-                Some(c) if c.is_empty() => return Err(err(
-                    "criteria".into(),
-                    "empty list: give at least one of q, p, sigma1, fmax (or leave the key out \
-                     to use base.breakage.criterion)"
-                        .into(),
-                )),
-                Some(c) => c.clone(),
-                None => vec![spec.base.breakage.criterion],
-            };
-        let seeds =
-            match &spec.seeds {
-                Some(s) if s.is_empty() => return Err(err(
-                    "seeds".into(),
-                    "empty list: give at least one seed (an integer >= 0), or leave the key out \
-                     to use base.seed"
-                        .into(),
-                )),
-                Some(s) => s.clone(),
-                None => vec![spec.base.seed],
-            };
-        let moduli =
-            match &spec.weibull_moduli {
-                Some(m) if m.is_empty() => return Err(err(
-                    "weibull_moduli".into(),
-                    "empty list: give at least one Weibull modulus (a number > 0), or leave the \
-                     key out to use base.breakage.weibull_modulus"
-                        .into(),
-                )),
-                Some(m) => m.clone(),
-                None => vec![spec.base.breakage.weibull_modulus],
-            };
-        for (k, &m) in moduli.iter().enumerate() {
-            if !(m > 0.0 && m.is_finite()) {
-                return Err(err(
-                    format!("weibull_moduli[{k}]"),
-                    format!("{m}: a Weibull modulus must be a finite number > 0"),
-                ));
-            }
-        }
-        // Sweep keys: strings, not reserved, lists of scalars, each value valid on the base.
-        let mut sweep: Vec<(String, Vec<Value>)> = Vec::new();
-        for (key, values) in &spec.sweep {
-            let Some(path) = key.as_str() else {
-                return Err(err(
-                    "sweep".into(),
-                    format!(
-                        "key {}: must be a dotted key path of the scene such as numerics.dt_safety",
-                        value_text(key)
-                    ),
-                ));
-            };
-            let at = format!("sweep.{path}");
-            if let Some((_, list)) = RESERVED.iter().find(|(p, _)| *p == path) {
-                return Err(err(
-                    at,
-                    format!("`{path}` has its own list: use the top-level key `{list}`"),
-                ));
-            }
-            let Value::Sequence(list) = values else {
-                return Err(err(
-                    at,
-                    format!(
-                        "{}: must be a list of values, e.g. [0.1, 0.2]",
-                        value_text(values)
-                    ),
-                ));
-            };
-            let mut probe =
-                serde_yaml::to_value(&spec.base).map_err(|e| err(at.clone(), e.to_string()))?;
-            set_path(&mut probe, path, Value::Null).map_err(|m| err(at.clone(), m))?;
-            if list.is_empty() {
-                return Err(err(
-                    at,
-                    "empty list: give at least one value (or remove the key)".into(),
-                ));
-            }
-            for (k, v) in list.iter().enumerate() {
-                let vat = format!("{at}[{k}]");
-                if matches!(v, Value::Sequence(_) | Value::Mapping(_) | Value::Tagged(_)) {
-                    return Err(err(
-                        vat,
-                        format!("{}: sweep values must be scalars", value_text(v)),
-                    ));
-                }
-                let scene = apply_settings(&spec.base, &[(path.to_string(), v.clone())])
-                    .map_err(|m| err(vat.clone(), format!("{}: {m}", value_text(v))))?;
-                scene.validate().map_err(|m| {
-                    err(
-                        vat.clone(),
-                        format!("{} is not allowed: {m}", value_text(v)),
-                    )
-                })?;
-            }
-            sweep.push((path.to_string(), list.clone()));
-        }
-        // Variants: plain labels, each a mapping of valid scalar settings.
-        let mut variants: Vec<(Option<String>, Settings)> = Vec::new();
-        for (label, set) in &spec.variants {
-            let Some(label) = label.as_str().filter(|l| is_plain_name(l)) else {
-                return Err(err(
-                    "variants".into(),
-                    format!(
-                        "label {}: must be a plain name (letters, digits, `-`, `_`, `.`, `+`)",
-                        value_text(label)
-                    ),
-                ));
-            };
-            let at = format!("variants.{label}");
-            let Value::Mapping(set) = set else {
-                return Err(err(
-                    at,
-                    format!(
-                        "{}: must be a mapping of dotted key paths to values, e.g. \
-                         {{numerics.dt_safety: 0.3}} ({{}} for the base itself)",
-                        value_text(set)
-                    ),
-                ));
-            };
-            let mut settings = Vec::new();
-            for (key, v) in set {
-                let Some(path) = key.as_str() else {
-                    return Err(err(
-                        at,
-                        format!("key {}: must be a dotted key path", value_text(key)),
-                    ));
-                };
-                let vat = format!("{at}.{path}");
-                if let Some((_, list)) = RESERVED.iter().find(|(p, _)| *p == path) {
-                    return Err(err(
-                        vat,
-                        format!("`{path}` has its own list: use the top-level key `{list}`"),
-                    ));
-                }
-                if spec.sweep.contains_key(key) {
-                    return Err(err(
-                        vat,
-                        format!("`{path}` is also swept under `sweep:`: set it in one place"),
-                    ));
-                }
-                if matches!(v, Value::Sequence(_) | Value::Mapping(_) | Value::Tagged(_)) {
-                    return Err(err(
-                        vat,
-                        format!("{}: variant values must be scalars", value_text(v)),
-                    ));
-                }
-                settings.push((path.to_string(), v.clone()));
-            }
-            let scene = apply_settings(&spec.base, &settings).map_err(|m| err(at.clone(), m))?;
-            scene
-                .validate()
-                .map_err(|m| err(at.clone(), format!("not allowed: {m}")))?;
-            variants.push((Some(label.to_string()), settings));
-        }
-        if variants.is_empty() {
-            variants.push((None, Vec::new()));
-        }
-        // Labels of the sweep keys in names.
-        let mut last_count: BTreeMap<&str, usize> = BTreeMap::new();
-        for (p, _) in &sweep {
-            *last_count
-                .entry(p.rsplit('.').next().unwrap_or(p))
-                .or_default() += 1;
-        }
-        let labels: Vec<String> = sweep
-            .iter()
-            .map(|(p, _)| {
-                let last = p.rsplit('.').next().unwrap_or(p);
-                if last_count[last] > 1 {
-                    p.replace('.', "_")
-                } else {
-                    last.to_string()
-                }
-            })
-            .collect();
-        // Cartesian product of the sweep values, last key fastest.
-        let mut combos: Vec<Vec<usize>> = vec![Vec::new()];
-        for (_, values) in &sweep {
-            combos = combos
-                .into_iter()
-                .flat_map(|c| {
-                    (0..values.len()).map(move |i| {
-                        let mut c = c.clone();
-                        c.push(i);
-                        c
-                    })
-                })
-                .collect();
-        }
-        let mut simulations = Vec::new();
-        let mut seen: BTreeMap<String, usize> = BTreeMap::new();
-        for &criterion in &criteria {
-            for &m in &moduli {
-                for &seed in &seeds {
-                    for ((variant, vset), combo) in variants
-                        .iter()
-                        .flat_map(|v| combos.iter().map(move |c| (v, c)))
-                    {
-                        let mut name =
-                            format!("{}-m{}-s{}", criterion.name(), format_number(m), seed);
-                        if let Some(label) = variant {
-                            name.push('-');
-                            name.push_str(label);
-                        }
-                        let mut settings = vec![
-                            ("seed".to_string(), Value::from(seed)),
-                            (
-                                "breakage.criterion".to_string(),
-                                Value::from(criterion.name()),
-                            ),
-                            ("breakage.weibull_modulus".to_string(), Value::from(m)),
-                        ];
-                        let mut sim_sweep = vset.clone();
-                        settings.extend(vset.iter().cloned());
-                        for (k, &i) in combo.iter().enumerate() {
-                            let v = sweep[k].1[i].clone();
-                            name.push('-');
-                            name.push_str(&labels[k]);
-                            name.push_str(&value_label(&v));
-                            settings.push((sweep[k].0.clone(), v.clone()));
-                            sim_sweep.push((sweep[k].0.clone(), v));
-                        }
-                        let scene = apply_settings(&spec.base, &settings)
-                            .map_err(|m| err(name.clone(), m))?;
-                        scene
-                            .validate()
-                            .map_err(|m| err(String::new(), format!("simulation {name}: {m}")))?;
-                        if !is_plain_name(&name) {
-                            return Err(err(
-                                String::new(),
-                                format!("simulation name {name:?} is not a plain file name"),
-                            ));
-                        }
-                        if let Some(&first) = seen.get(&name) {
-                            return Err(err(
-                                String::new(),
-                                format!(
-                                    "simulations {first} and {} are both named {name}: make the \
-                                     list values distinct (names use the values as written \
-                                     shortest)",
-                                    simulations.len()
-                                ),
-                            ));
-                        }
-                        seen.insert(name.clone(), simulations.len());
-                        simulations.push(SimSpec {
-                            name,
-                            criterion,
-                            seed,
-                            weibull_modulus: m,
-                            variant: variant.clone(),
-                            sweep: sim_sweep,
-                            scene,
-                        });
-                    }
-                }
-            }
-        }
+        let lists = lists(file, spec)?;
+        let sweep = sweeps(file, spec)?;
+        let variants = variants(file, spec)?;
+        let simulations = product(file, spec, &lists, &sweep, &variants)?;
         Ok(Self {
             name: spec.name.clone(),
             file: file.to_path_buf(),
@@ -484,6 +230,329 @@ impl Campaign {
     pub fn hash(&self) -> String {
         format!("fnv1a64:{:016x}", fnv1a64(self.canonical_text().as_bytes()))
     }
+}
+
+/// The campaign's lists of criteria, seeds and Weibull moduli (each non-empty; a missing list is
+/// the base scene's value).
+struct Lists {
+    criteria: Vec<Criterion>,
+    seeds: Vec<u64>,
+    moduli: Vec<f64>,
+}
+
+/// A sweep: its dotted key path and its values, in file order.
+type Sweep = (String, Vec<Value>);
+
+/// A variant: its label (None for the base alone) and its settings.
+type Variant = (Option<String>, Settings);
+
+/// Checks and resolves the lists `criteria`, `seeds` and `weibull_moduli`.
+fn lists(file: &Path, spec: &CampaignSpec) -> Result<Lists, SpecError> {
+    let err = |path: String, msg: String| SpecError::new(file, path, msg);
+    let criteria = match &spec.criteria {
+        Some(c) if c.is_empty() => {
+            return Err(err(
+                "criteria".into(),
+                "empty list: give at least one of q, p, sigma1, fmax (or leave the key out \
+                 to use base.breakage.criterion)"
+                    .into(),
+            ))
+        }
+        Some(c) => c.clone(),
+        None => vec![spec.base.breakage.criterion],
+    };
+    let seeds = match &spec.seeds {
+        Some(s) if s.is_empty() => {
+            return Err(err(
+                "seeds".into(),
+                "empty list: give at least one seed (an integer >= 0), or leave the key out \
+                 to use base.seed"
+                    .into(),
+            ))
+        }
+        Some(s) => s.clone(),
+        None => vec![spec.base.seed],
+    };
+    let moduli = match &spec.weibull_moduli {
+        Some(m) if m.is_empty() => {
+            return Err(err(
+                "weibull_moduli".into(),
+                "empty list: give at least one Weibull modulus (a number > 0), or leave the \
+                 key out to use base.breakage.weibull_modulus"
+                    .into(),
+            ))
+        }
+        Some(m) => m.clone(),
+        None => vec![spec.base.breakage.weibull_modulus],
+    };
+    for (k, &m) in moduli.iter().enumerate() {
+        if !(m > 0.0 && m.is_finite()) {
+            return Err(err(
+                format!("weibull_moduli[{k}]"),
+                format!("{m}: a Weibull modulus must be a finite number > 0"),
+            ));
+        }
+    }
+    Ok(Lists {
+        criteria,
+        seeds,
+        moduli,
+    })
+}
+
+/// Checks the `sweep:` keys (strings, not reserved, lists of scalars, each value valid on the
+/// base) and returns them in file order.
+fn sweeps(file: &Path, spec: &CampaignSpec) -> Result<Vec<Sweep>, SpecError> {
+    let err = |path: String, msg: String| SpecError::new(file, path, msg);
+    // Sweep keys: strings, not reserved, lists of scalars, each value valid on the base.
+    let mut sweep: Vec<(String, Vec<Value>)> = Vec::new();
+    for (key, values) in &spec.sweep {
+        let Some(path) = key.as_str() else {
+            return Err(err(
+                "sweep".into(),
+                format!(
+                    "key {}: must be a dotted key path of the scene such as numerics.dt_safety",
+                    value_text(key)
+                ),
+            ));
+        };
+        let at = format!("sweep.{path}");
+        if let Some((_, list)) = RESERVED.iter().find(|(p, _)| *p == path) {
+            return Err(err(
+                at,
+                format!("`{path}` has its own list: use the top-level key `{list}`"),
+            ));
+        }
+        let Value::Sequence(list) = values else {
+            return Err(err(
+                at,
+                format!(
+                    "{}: must be a list of values, e.g. [0.1, 0.2]",
+                    value_text(values)
+                ),
+            ));
+        };
+        let mut probe =
+            serde_yaml::to_value(&spec.base).map_err(|e| err(at.clone(), e.to_string()))?;
+        set_path(&mut probe, path, Value::Null).map_err(|m| err(at.clone(), m))?;
+        if list.is_empty() {
+            return Err(err(
+                at,
+                "empty list: give at least one value (or remove the key)".into(),
+            ));
+        }
+        for (k, v) in list.iter().enumerate() {
+            let vat = format!("{at}[{k}]");
+            if matches!(v, Value::Sequence(_) | Value::Mapping(_) | Value::Tagged(_)) {
+                return Err(err(
+                    vat,
+                    format!("{}: sweep values must be scalars", value_text(v)),
+                ));
+            }
+            let scene = apply_settings(&spec.base, &[(path.to_string(), v.clone())])
+                .map_err(|m| err(vat.clone(), format!("{}: {m}", value_text(v))))?;
+            scene.validate().map_err(|m| {
+                err(
+                    vat.clone(),
+                    format!("{} is not allowed: {m}", value_text(v)),
+                )
+            })?;
+        }
+        sweep.push((path.to_string(), list.clone()));
+    }
+    Ok(sweep)
+}
+
+/// Checks the `variants:` (plain labels, each a mapping of valid scalar settings) and returns
+/// them in file order, or the base alone when there are none.
+fn variants(file: &Path, spec: &CampaignSpec) -> Result<Vec<Variant>, SpecError> {
+    let err = |path: String, msg: String| SpecError::new(file, path, msg);
+    // Variants: plain labels, each a mapping of valid scalar settings.
+    let mut variants: Vec<(Option<String>, Settings)> = Vec::new();
+    for (label, set) in &spec.variants {
+        let Some(label) = label.as_str().filter(|l| is_plain_name(l)) else {
+            return Err(err(
+                "variants".into(),
+                format!(
+                    "label {}: must be a plain name (letters, digits, `-`, `_`, `.`, `+`)",
+                    value_text(label)
+                ),
+            ));
+        };
+        let at = format!("variants.{label}");
+        let Value::Mapping(set) = set else {
+            return Err(err(
+                at,
+                format!(
+                    "{}: must be a mapping of dotted key paths to values, e.g. \
+                     {{numerics.dt_safety: 0.3}} ({{}} for the base itself)",
+                    value_text(set)
+                ),
+            ));
+        };
+        let mut settings = Vec::new();
+        for (key, v) in set {
+            let Some(path) = key.as_str() else {
+                return Err(err(
+                    at,
+                    format!("key {}: must be a dotted key path", value_text(key)),
+                ));
+            };
+            let vat = format!("{at}.{path}");
+            if let Some((_, list)) = RESERVED.iter().find(|(p, _)| *p == path) {
+                return Err(err(
+                    vat,
+                    format!("`{path}` has its own list: use the top-level key `{list}`"),
+                ));
+            }
+            if spec.sweep.contains_key(key) {
+                return Err(err(
+                    vat,
+                    format!("`{path}` is also swept under `sweep:`: set it in one place"),
+                ));
+            }
+            if matches!(v, Value::Sequence(_) | Value::Mapping(_) | Value::Tagged(_)) {
+                return Err(err(
+                    vat,
+                    format!("{}: variant values must be scalars", value_text(v)),
+                ));
+            }
+            settings.push((path.to_string(), v.clone()));
+        }
+        let scene = apply_settings(&spec.base, &settings).map_err(|m| err(at.clone(), m))?;
+        scene
+            .validate()
+            .map_err(|m| err(at.clone(), format!("not allowed: {m}")))?;
+        variants.push((Some(label.to_string()), settings));
+    }
+    if variants.is_empty() {
+        variants.push((None, Vec::new()));
+    }
+    Ok(variants)
+}
+
+/// The label of each sweep key in simulation names: its last segment, or the whole path
+/// with `_` for `.` when two sweep paths share a last segment.
+fn sweep_labels(sweep: &[Sweep]) -> Vec<String> {
+    // Labels of the sweep keys in names.
+    let mut last_count: BTreeMap<&str, usize> = BTreeMap::new();
+    for (p, _) in sweep {
+        *last_count
+            .entry(p.rsplit('.').next().unwrap_or(p))
+            .or_default() += 1;
+    }
+    sweep
+        .iter()
+        .map(|(p, _)| {
+            let last = p.rsplit('.').next().unwrap_or(p);
+            if last_count[last] > 1 {
+                p.replace('.', "_")
+            } else {
+                last.to_string()
+            }
+        })
+        .collect()
+}
+
+/// The simulations: criteria x moduli x seeds x variants x sweep values (last sweep key
+/// fastest), each named, resolved and validated, with unique names.
+fn product(
+    file: &Path,
+    spec: &CampaignSpec,
+    lists: &Lists,
+    sweep: &[Sweep],
+    variants: &[Variant],
+) -> Result<Vec<SimSpec>, SpecError> {
+    let err = |path: String, msg: String| SpecError::new(file, path, msg);
+    let Lists {
+        criteria,
+        seeds,
+        moduli,
+    } = lists;
+    let labels = sweep_labels(sweep);
+    // Cartesian product of the sweep values, last key fastest.
+    let mut combos: Vec<Vec<usize>> = vec![Vec::new()];
+    for (_, values) in sweep {
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                (0..values.len()).map(move |i| {
+                    let mut c = c.clone();
+                    c.push(i);
+                    c
+                })
+            })
+            .collect();
+    }
+    let mut simulations = Vec::new();
+    let mut seen: BTreeMap<String, usize> = BTreeMap::new();
+    for &criterion in criteria {
+        for &m in moduli {
+            for &seed in seeds {
+                for ((variant, vset), combo) in variants
+                    .iter()
+                    .flat_map(|v| combos.iter().map(move |c| (v, c)))
+                {
+                    let mut name = format!("{}-m{}-s{}", criterion.name(), format_number(m), seed);
+                    if let Some(label) = variant {
+                        name.push('-');
+                        name.push_str(label);
+                    }
+                    let mut settings = vec![
+                        ("seed".to_string(), Value::from(seed)),
+                        (
+                            "breakage.criterion".to_string(),
+                            Value::from(criterion.name()),
+                        ),
+                        ("breakage.weibull_modulus".to_string(), Value::from(m)),
+                    ];
+                    let mut sim_sweep = vset.clone();
+                    settings.extend(vset.iter().cloned());
+                    for (k, &i) in combo.iter().enumerate() {
+                        let v = sweep[k].1[i].clone();
+                        name.push('-');
+                        name.push_str(&labels[k]);
+                        name.push_str(&value_label(&v));
+                        settings.push((sweep[k].0.clone(), v.clone()));
+                        sim_sweep.push((sweep[k].0.clone(), v));
+                    }
+                    let scene =
+                        apply_settings(&spec.base, &settings).map_err(|m| err(name.clone(), m))?;
+                    scene
+                        .validate()
+                        .map_err(|m| err(String::new(), format!("simulation {name}: {m}")))?;
+                    if !is_plain_name(&name) {
+                        return Err(err(
+                            String::new(),
+                            format!("simulation name {name:?} is not a plain file name"),
+                        ));
+                    }
+                    if let Some(&first) = seen.get(&name) {
+                        return Err(err(
+                            String::new(),
+                            format!(
+                                "simulations {first} and {} are both named {name}: make the \
+                                 list values distinct (names use the values as written \
+                                 shortest)",
+                                simulations.len()
+                            ),
+                        ));
+                    }
+                    seen.insert(name.clone(), simulations.len());
+                    simulations.push(SimSpec {
+                        name,
+                        criterion,
+                        seed,
+                        weibull_modulus: m,
+                        variant: variant.clone(),
+                        sweep: sim_sweep,
+                        scene,
+                    });
+                }
+            }
+        }
+    }
+    Ok(simulations)
 }
 
 #[cfg(test)]
