@@ -25,7 +25,7 @@
 //! rebuild), gravity, local damping and the second half kick. Wall loads are summed per chunk,
 //! then over chunks in chunk order.
 
-use super::world::{ChunkFlag, WallAcc, World, MIN_CHUNKS_PER_TASK, PARTICLE_CHUNK};
+use super::world::{ChunkFlag, Problem, WallAcc, World, MIN_CHUNKS_PER_TASK, PARTICLE_CHUNK};
 use crate::dynamics::contact_law::ContactLaw;
 use crate::geometry::pairs::PairForce;
 use crate::geometry::Wall;
@@ -622,10 +622,10 @@ fn wall_contacts<const FRICTION: bool, const VISCOUS: bool>(
             continue;
         };
         let delta = cw.overlap;
-        if delta > r && (flag.kind == 0 || i < flag.slot) {
+        if delta > r && (flag.kind == Problem::None || i < flag.slot) {
             *flag = ChunkFlag {
                 slot: i,
-                kind: 2,
+                kind: Problem::Escape,
                 wall: wi,
             };
         }
@@ -792,11 +792,19 @@ impl World {
                             // non-finite before its forces (the source) is reported before
                             // the grains it made non-finite through their contacts.
                             let own = !(is_finite(x) && is_finite(v) && is_finite(w));
-                            let kind = if own { 3 } else { 1 };
+                            let kind = if own {
+                                Problem::NonFiniteState
+                            } else {
+                                Problem::NonFiniteLoad
+                            };
                             let replace = match (kind, flag.kind) {
-                                (_, 0) => true,
-                                (3, 3) | (1, 1 | 2) => i < flag.slot,
-                                (3, _) => true,
+                                (_, Problem::None) => true,
+                                (Problem::NonFiniteState, Problem::NonFiniteState)
+                                | (
+                                    Problem::NonFiniteLoad,
+                                    Problem::NonFiniteLoad | Problem::Escape,
+                                ) => i < flag.slot,
+                                (Problem::NonFiniteState, _) => true,
                                 _ => false,
                             };
                             if replace {
@@ -827,21 +835,24 @@ impl World {
             wall.moment = m;
             wall.n_contacts = cnt;
         }
-        let source = self.flags.iter().find(|f| f.kind == 3);
-        if let Some(fl) = source.or_else(|| self.flags.iter().find(|f| f.kind != 0)) {
+        let source = self
+            .flags
+            .iter()
+            .find(|f| f.kind == Problem::NonFiniteState);
+        if let Some(fl) = source.or_else(|| self.flags.iter().find(|f| f.kind != Problem::None)) {
             let id = self.particles.id[fl.slot];
             return Err(match fl.kind {
-                1 => super::StepError::NonFinite {
+                Problem::NonFiniteLoad => super::StepError::NonFinite {
                     id,
                     step: self.steps + 1,
                     what: "force or torque",
                 },
-                3 => super::StepError::NonFinite {
+                Problem::NonFiniteState => super::StepError::NonFinite {
                     id,
                     step: self.steps + 1,
                     what: "position, velocity or spin",
                 },
-                _ => super::StepError::Escaped {
+                Problem::Escape | Problem::None => super::StepError::Escaped {
                     id,
                     step: self.steps + 1,
                     wall: fl.wall,

@@ -45,14 +45,28 @@ pub(super) struct WallAcc {
     pub stiffness: f64,
 }
 
+/// A problem the force pass found at a particle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) enum Problem {
+    /// None.
+    #[default]
+    None,
+    /// A non-finite force or torque.
+    NonFiniteLoad,
+    /// The centre crossed a wall.
+    Escape,
+    /// A non-finite own position, velocity or spin: the source of a NaN that spreads through
+    /// contacts within the step.
+    NonFiniteState,
+}
+
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct ChunkFlag {
-    /// Lowest slot with a problem in the chunk, and the problem (0 none, 1 non-finite force or
-    /// torque, 2 escape, 3 non-finite own position, velocity or spin; at one slot an escape is
-    /// reported before a non-finite force; kind 3, the source of a NaN that spreads through
-    /// contacts within the step, is reported before the others at any slot).
+    /// Lowest slot with a problem in the chunk, and the problem (at one slot an escape is
+    /// reported before a non-finite force; [`Problem::NonFiniteState`] is reported before the
+    /// others at any slot).
     pub slot: usize,
-    pub kind: u8,
+    pub kind: Problem,
     pub wall: usize,
 }
 
