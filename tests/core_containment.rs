@@ -211,21 +211,51 @@ fn non_finite_state_is_reported_with_the_particle_id() {
 }
 
 #[test]
-fn sphere_past_a_wall_is_reported_as_escaped() {
+fn sphere_wholly_beyond_a_wall_is_reported_as_escaped() {
     let walls = vec![
         Wall::plane([0.0; 3], [0.0, 0.0, 1.0]),
         Wall::cylinder(0.0, 0.0, 5e-3),
     ];
     let mut w = World::new(silica(0.0, None), IntegrationParameters::default(), walls).unwrap();
-    // Centre 0.1 mm beyond the cylinder surface.
+    // Centre 1.1 mm beyond the cylinder surface: the whole sphere of 1 mm lies outside
+    // (overlap 2.1 r).
     w.add_particles(&[
         NewParticle::at_rest([0.0, 0.0, 2e-3], 1e-3),
-        NewParticle::at_rest([5.1e-3, 0.0, 2e-3], 1e-3),
+        NewParticle::at_rest([6.1e-3, 0.0, 2e-3], 1e-3),
     ]);
     match w.step() {
         Err(StepError::Escaped { id, wall, .. }) => {
             assert_eq!((id, wall), (1, 1));
         }
         other => panic!("expected Escaped, got {other:?}"),
+    }
+}
+
+#[test]
+fn sphere_with_its_centre_just_past_a_wall_is_pushed_back_inside() {
+    // A wall is a half-space: a sphere whose centre has crossed it but which still reaches
+    // inside (overlap between r and 2 r, as a fragment thrown by a full-force sibling release
+    // can do for a few steps) feels the wall's Hertz force along the inward normal.
+    for (label, wall, x, inward) in [
+        ("platen", 0usize, [0.0, 0.0, -0.1e-3], [0.0, 0.0, 1.0]),
+        ("cylinder", 1, [5.1e-3, 0.0, 2e-3], [-1.0, 0.0, 0.0]),
+    ] {
+        let walls = vec![
+            Wall::plane([0.0; 3], [0.0, 0.0, 1.0]),
+            Wall::cylinder(0.0, 0.0, 5e-3),
+        ];
+        let mut w = World::new(silica(0.0, None), IntegrationParameters::default(), walls).unwrap();
+        w.add_particles(&[NewParticle::at_rest(x, 1e-3)]);
+        let overlap = w.walls[wall].contact(x, 1e-3).unwrap().overlap;
+        assert!(
+            overlap > 1e-3 && overlap < 2e-3,
+            "{label}: overlap {overlap}"
+        );
+        for _ in 0..10 {
+            w.step().unwrap_or_else(|e| panic!("{label}: {e}"));
+        }
+        let v = w.particles.velocity[0];
+        let along = v[0] * inward[0] + v[1] * inward[1] + v[2] * inward[2];
+        assert!(along > 0.0, "{label}: velocity {v:?} is not inward");
     }
 }

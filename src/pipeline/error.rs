@@ -16,7 +16,9 @@ pub enum StepError {
         /// Which quantity.
         what: &'static str,
     },
-    /// A particle centre crossed a wall (overlap larger than its radius): it left the domain.
+    /// A particle lies wholly beyond a wall (overlap larger than its diameter): it left the
+    /// domain. A sphere whose centre has crossed a wall but which still reaches inside is
+    /// pushed back (walls are half-spaces, docs/physics.md).
     Escaped {
         /// Stable id of the first (lowest-slot) particle affected.
         id: u64,

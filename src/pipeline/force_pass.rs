@@ -622,7 +622,9 @@ fn wall_contacts<const FRICTION: bool, const VISCOUS: bool>(
             continue;
         };
         let delta = cw.overlap;
-        if delta > r && (flag.kind == 0 || i < flag.slot) {
+        // Lost only when wholly beyond the wall (a half-space): a centre just past it is
+        // pushed back along the inward normal.
+        if delta > 2.0 * r && (flag.kind == 0 || i < flag.slot) {
             *flag = ChunkFlag {
                 slot: i,
                 kind: 2,
