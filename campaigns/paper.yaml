@@ -1,12 +1,17 @@
-# The paper's four simulations at the paper's scale (de Bono & McDowell 2016): 857 silica
-# grains of 2 mm in a 20 mm cylinder, e0 = 0.75, 125 kPa stress increments to 50 MPa, no
-# density scaling, Weibull m = 3.3 with 41.7 MPa at 2 mm, the paper's fragment release (the
-# full force of the siblings' overlap, `breakage.release.mode: paper`), at most 30000 particles.
-# One simulation per criterion (q, p, sigma1, Fmax/d^2). Expect days of CPU time.
-# Run: dembreak run campaigns/paper.yaml   (results in results/paper/; resumable)
+# The paper's four simulations at the paper's scale (de Bono & McDowell 2016), with seeds:
+# 857 silica grains of 2 mm in a 20 mm cylinder, e0 = 0.75, frictionless walls, 125 kPa
+# stress increments, platen speed capped at 0.1 m/s, Weibull m = 3.3 with 41.7 MPa at 2 mm
+# (volume size effect), the paper's fragment release (`breakage.release.mode: paper`: the full
+# force of the siblings' overlap), all four criteria, seeds 1-3, to the paper's 45 MPa.
+# Numerics: the quick settings that results/speed-vs-error/ found within the seed spread
+# (density scaling x1000, dt_safety 0.2 (the default), equilibrium tolerances 2 %, 200
+# separation steps); no fines scaling. Guards: 30000 particles; a time step below 5e-8 s (the
+# paper also stopped "when the time step became uneconomical").
+# Expect many hours per simulation on one core. Run one simulation per core with
+#   bash scripts/paper_queue.sh BINARY campaigns/paper.yaml RUN_DIR SIM...
+# (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).
 name: paper
 base:
-  seed: 1
   sample:
     n_particles: 857
     diameter: 0.002
@@ -23,20 +28,24 @@ base:
   loading:
     stress_increment: 125.0e3
     max_platen_speed: 0.1
+    stress_tolerance: 0.02
+    unbalanced_force_tolerance: 0.02
   breakage:
     fmax_strength: 41.7e6
     reference_diameter: 0.002
     size_effect: volume
-    separation_steps: 2000
+    separation_steps: 200
     release:
       mode: paper
   numerics:
-    density_scale: 1.0
+    density_scale: 1000
+    dt_safety: 0.2
   stop:
-    max_stress: 50.0e6
+    max_stress: 45.0e6
     max_particles: 30000
+    min_time_step: 5.0e-8
   output:
-    snapshot_interval: 1.0e6
-criteria: [q, p, sigma1, fmax]
-seeds: [1]
+    snapshot_interval: 2.5e6
+criteria: [q, fmax, sigma1, p]
+seeds: [1, 2, 3]
 weibull_moduli: [3.3]

@@ -1,0 +1,47 @@
+# The Weibull modulus sweep of the paper's study: q and Fmax/d^2, m in {2.5, 3.3, 5, 8}, seeds 1
+# and 2, otherwise campaigns/paper.yaml (paper release, quick numerics, 45 MPa, same guards).
+# The paper's compression law predicts an NCL slope (d log e / d log sigma_v) of 1/(2b) with
+# b = 3/m, i.e. m/6. m = 3.3 is not run again: its simulations are those of campaigns/paper.yaml
+# (same scene and seeds), which the sweep's analysis reads from results/paper/runs/.
+# Run one simulation per core with
+#   bash scripts/paper_queue.sh BINARY campaigns/paper-m-sweep.yaml RUN_DIR SIM...
+# (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).
+name: paper-m-sweep
+base:
+  sample:
+    n_particles: 857
+    diameter: 0.002
+    cylinder_diameter: 0.02
+    void_ratio: 0.75
+  material:
+    shear_modulus: 28.0e9
+    poisson_ratio: 0.25
+    density: 2650.0
+    friction: 0.5
+  walls:
+    cylinder_friction: 0.0
+    platen_friction: 0.0
+  loading:
+    stress_increment: 125.0e3
+    max_platen_speed: 0.1
+    stress_tolerance: 0.02
+    unbalanced_force_tolerance: 0.02
+  breakage:
+    fmax_strength: 41.7e6
+    reference_diameter: 0.002
+    size_effect: volume
+    separation_steps: 200
+    release:
+      mode: paper
+  numerics:
+    density_scale: 1000
+    dt_safety: 0.2
+  stop:
+    max_stress: 45.0e6
+    max_particles: 30000
+    min_time_step: 5.0e-8
+  output:
+    snapshot_interval: 2.5e6
+criteria: [q, fmax]
+seeds: [1, 2]
+weibull_moduli: [2.5, 5.0, 8.0]

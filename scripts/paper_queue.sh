@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Runs simulations of a campaign one after the other on one core, and keeps the summary of
+# each finished one in the repository, so that what a lost machine takes is only the
+# unfinished simulation (its checkpoint). Resumable: run the same command again and an
+# interrupted simulation continues from its checkpoint; finished ones are skipped.
+#
+#   bash scripts/paper_queue.sh BINARY CAMPAIGN.yaml RUN_DIR SIM...
+#
+# BINARY    a copy of the dembreak binary of a named commit (e.g. /work/bin/dembreak-<commit>),
+#           so that work on the code does not change a study half-way
+# RUN_DIR   the campaign's output folder (HDF5 files, checkpoints, logs; not committed)
+# SIM       simulation names as `dembreak validate CAMPAIGN.yaml` lists them
+#
+# Writes RUN_DIR/<sim>.log (the simulation's log lines) and, when a simulation has ended
+# (done, or stopped by a guard, or failed), results/paper/runs/<campaign name>/<sim>.json:
+# `dembreak summary --json` of that simulation's file alone, with the binary named in
+# results/paper/runs/<campaign name>/<sim>.binary. Run two queues side by side for two cores.
+set -euo pipefail
+[ $# -ge 4 ] || { echo "usage: $0 BINARY CAMPAIGN.yaml RUN_DIR SIM..." >&2; exit 2; }
+bin=$(realpath "$1"); campaign=$2; dir=$3; shift 3
+repo=$(cd "$(dirname "$0")/.." && pwd)
+name=$(sed -n 's/^name: *//p' "$campaign" | head -1)
+out="$repo/results/paper/runs/$name"
+mkdir -p "$dir" "$out"
+for sim in "$@"; do
+    echo "[$(date -u +%FT%TZ)] $sim: start ($bin)"
+    # A failed simulation is an outcome to record, not a reason to stop the queue.
+    nice -n 2 "$bin" run "$campaign" --out "$dir" --sim "$sim" --log --threads 1 \
+        >>"$dir/$sim.log" 2>&1 || true
+    state=$("$bin" status "$dir" | awk -v s="$sim" '$1 == s {print $2}')
+    echo "[$(date -u +%FT%TZ)] $sim: $state"
+    case "$state" in
+        running|pending|interrupted|"") echo "$sim did not end (state '$state'); stopping the queue" >&2; exit 1 ;;
+    esac
+    one=$(mktemp -d)
+    ln -s "$(realpath "$dir/$sim.h5")" "$one/$sim.h5"
+    "$bin" summary "$one" --json >"$out/$sim.json.tmp"
+    mv "$out/$sim.json.tmp" "$out/$sim.json"
+    echo "$(basename "$bin")" >"$out/$sim.binary"
+    rm -rf "$one"
+done
