@@ -53,7 +53,7 @@ pub(super) enum Problem {
     None,
     /// A non-finite force or torque.
     NonFiniteLoad,
-    /// The centre crossed a wall.
+    /// The particle lies wholly beyond a wall.
     Escape,
     /// A non-finite own position, velocity or spin: the source of a NaN that spreads through
     /// contacts within the step.
