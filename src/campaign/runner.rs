@@ -498,90 +498,185 @@ fn run_inner(
     out: Option<&Path>,
     progress: &dyn Progress,
 ) -> Result<SimResult, String> {
-    let e2s = |e: io::OutputError| e.to_string();
-    let interval = scene.output.snapshot_interval;
-    let (want_p, want_c) = (scene.output.particles, scene.output.contacts);
-    let max_stress = scene.stop.max_stress;
     let ckpt = out.map(|d| sim_paths(d, name).1);
     let info = run_info(name, scene);
-
-    let mut resumed = None;
-    if let Some(ck) = ckpt.as_deref().filter(|c| c.exists()) {
-        let mut sim = Simulation::load_checkpoint(ck)
-            .map_err(|e| format!("cannot resume from the checkpoint: {e} (use --restart)"))?;
-        if sim.config == *scene {
-            resumed = Some(sim);
-        } else if difference_outside_stop(&sim.config, scene).is_none() {
-            // New stop limits (an extended campaign): they only decide when to stop, so
-            // the continued run is the one an uninterrupted run with them would give.
-            sim.config.stop = scene.stop.clone();
-            resumed = Some(sim);
+    let mut run = match resumable(ckpt.as_deref(), scene)? {
+        Some(sim) => Run::resumed(name, scene, out, ckpt, progress, &info, sim)?,
+        None => match Run::prepared(name, scene, out, ckpt, progress, &info)? {
+            Ok(run) => run,
+            Err(failed) => return Ok(failed),
+        },
+    };
+    while !run.sim.is_done() {
+        if let Some(failed) = run.stage()? {
+            return Ok(failed);
         }
     }
-    let (mut sim, mut file, mut next_index, mut snap_len, mut live) = match resumed {
-        Some(sim) => {
-            progress.start(name, max_stress, Some(&sim));
-            let mut file = match out {
-                Some(d) => Some(match SimulationFile::open_existing(&sim_paths(d, name).0) {
-                    Ok(f) => f,
-                    Err(_) => SimulationFile::create(d, info.clone()).map_err(e2s)?,
-                }),
-                None => None,
-            };
-            if let Some(f) = &mut file {
-                f.set_config_yaml(&info.config_yaml);
-                f.write_main(&rows(&sim), Status::Running, "", "")
-                    .map_err(e2s)?;
-            }
-            let (next, at) = replay_schedule(&sim.series, interval);
-            // The pair forces of a restored state are recomputed by its next step only.
-            (sim, file, next, at, false)
-        }
-        None => {
-            progress.start(name, max_stress, None);
-            let mut file = match out {
-                Some(d) => Some(SimulationFile::create(d, info.clone()).map_err(e2s)?),
-                None => None,
-            };
-            let sim = match Simulation::new(scene.clone()) {
-                Ok(s) => s,
-                Err(m) => {
-                    let msg = format!("preparation failed: {m}");
-                    if let Some(mut f) = file {
-                        f.write_main(&[], Status::Failed, &msg, "failed")
-                            .map_err(e2s)?;
-                        f.consolidate().map_err(e2s)?;
-                    }
-                    let outcome = Outcome::Failed(msg);
-                    progress.finish(name, &outcome, None);
-                    return Ok(SimResult {
-                        name: name.into(),
-                        outcome,
-                        last: None,
-                    });
-                }
-            };
-            progress.prepared(name, &sim);
-            if let Some(f) = &mut file {
-                f.write_snapshot(&snapshot(&sim, 0, want_p, want_c))
-                    .map_err(e2s)?;
-                if let Some(ck) = &ckpt {
-                    sim.save_checkpoint(ck)?;
-                }
-            }
-            (sim, file, 1u32, 0usize, true)
-        }
-    };
+    run.finish()
+}
 
-    let mut last_ck = Instant::now();
-    while !sim.is_done() {
+/// The simulation a checkpoint at `ckpt` continues, if there is one of the same scene (or
+/// of the same scene under other stop limits: an extended campaign).
+fn resumable(ckpt: Option<&Path>, scene: &SceneConfig) -> Result<Option<Simulation>, String> {
+    let Some(ck) = ckpt.filter(|c| c.exists()) else {
+        return Ok(None);
+    };
+    let mut sim = Simulation::load_checkpoint(ck)
+        .map_err(|e| format!("cannot resume from the checkpoint: {e} (use --restart)"))?;
+    if sim.config == *scene {
+        return Ok(Some(sim));
+    }
+    if difference_outside_stop(&sim.config, scene).is_none() {
+        // New stop limits (an extended campaign): they only decide when to stop, so
+        // the continued run is the one an uninterrupted run with them would give.
+        sim.config.stop = scene.stop.clone();
+        return Ok(Some(sim));
+    }
+    Ok(None)
+}
+
+fn e2s(e: io::OutputError) -> String {
+    e.to_string()
+}
+
+/// One simulation while it runs: its state, its open file (with an output folder) and where
+/// its snapshot schedule stands.
+struct Run<'a> {
+    name: &'a str,
+    progress: &'a dyn Progress,
+    /// Stress between two snapshots, Pa.
+    interval: f64,
+    /// Whether snapshots hold the particle and contact arrays.
+    want: (bool, bool),
+    /// The checkpoint's path (with an output folder).
+    ckpt: Option<PathBuf>,
+    sim: Simulation,
+    file: Option<SimulationFile>,
+    /// Index of the next snapshot.
+    next_index: u32,
+    /// Length of the series at the last snapshot.
+    snap_len: usize,
+    /// False right after a resume: the state before the first stage then has its snapshot
+    /// already (or is between snapshots), and is not kept for a failure.
+    live: bool,
+    /// When the last checkpoint was written.
+    last_ck: Instant,
+}
+
+impl<'a> Run<'a> {
+    /// A run continuing from checkpointed `sim`: its file is reopened (or made anew) and
+    /// its series rewritten from the checkpoint.
+    fn resumed(
+        name: &'a str,
+        scene: &SceneConfig,
+        out: Option<&Path>,
+        ckpt: Option<PathBuf>,
+        progress: &'a dyn Progress,
+        info: &RunInfo,
+        sim: Simulation,
+    ) -> Result<Self, String> {
+        progress.start(name, scene.stop.max_stress, Some(&sim));
+        let mut file = match out {
+            Some(d) => Some(match SimulationFile::open_existing(&sim_paths(d, name).0) {
+                Ok(f) => f,
+                Err(_) => SimulationFile::create(d, info.clone()).map_err(e2s)?,
+            }),
+            None => None,
+        };
+        if let Some(f) = &mut file {
+            f.set_config_yaml(&info.config_yaml);
+            f.write_main(&rows(&sim), Status::Running, "", "")
+                .map_err(e2s)?;
+        }
+        let interval = scene.output.snapshot_interval;
+        let (next_index, snap_len) = replay_schedule(&sim.series, interval);
+        // The pair forces of a restored state are recomputed by its next step only.
+        Ok(Self {
+            name,
+            progress,
+            interval,
+            want: (scene.output.particles, scene.output.contacts),
+            ckpt,
+            sim,
+            file,
+            next_index,
+            snap_len,
+            live: false,
+            last_ck: Instant::now(),
+        })
+    }
+
+    /// A new run: the file is made, the sample prepared, snapshot 0 and the first checkpoint
+    /// written. A preparation that fails gives the failed result (recorded in the file)
+    /// instead.
+    fn prepared(
+        name: &'a str,
+        scene: &SceneConfig,
+        out: Option<&Path>,
+        ckpt: Option<PathBuf>,
+        progress: &'a dyn Progress,
+        info: &RunInfo,
+    ) -> Result<Result<Self, SimResult>, String> {
+        progress.start(name, scene.stop.max_stress, None);
+        let mut file = match out {
+            Some(d) => Some(SimulationFile::create(d, info.clone()).map_err(e2s)?),
+            None => None,
+        };
+        let sim = match Simulation::new(scene.clone()) {
+            Ok(s) => s,
+            Err(m) => {
+                let msg = format!("preparation failed: {m}");
+                if let Some(mut f) = file {
+                    f.write_main(&[], Status::Failed, &msg, "failed")
+                        .map_err(e2s)?;
+                    f.consolidate().map_err(e2s)?;
+                }
+                let outcome = Outcome::Failed(msg);
+                progress.finish(name, &outcome, None);
+                return Ok(Err(SimResult {
+                    name: name.into(),
+                    outcome,
+                    last: None,
+                }));
+            }
+        };
+        progress.prepared(name, &sim);
+        let want = (scene.output.particles, scene.output.contacts);
+        if let Some(f) = &mut file {
+            f.write_snapshot(&snapshot(&sim, 0, want.0, want.1))
+                .map_err(e2s)?;
+            if let Some(ck) = &ckpt {
+                sim.save_checkpoint(ck)?;
+            }
+        }
+        Ok(Ok(Self {
+            name,
+            progress,
+            interval: scene.output.snapshot_interval,
+            want,
+            ckpt,
+            sim,
+            file,
+            next_index: 1,
+            snap_len: 0,
+            live: true,
+            last_ck: Instant::now(),
+        }))
+    }
+
+    /// Runs one stage (checkpointing between its breakage rounds at most every
+    /// [`MID_STAGE_CHECKPOINT_S`]) and writes its output; a stage that fails gives the
+    /// failed result.
+    fn stage(&mut self) -> Result<Option<SimResult>, String> {
         // Keep the state before the stage when it has no snapshot yet, so that a failure
         // still leaves a snapshot of the last good stage.
-        let before = (file.is_some() && live && sim.series.len() != snap_len).then(|| sim.clone());
-        let prev_level = level(sim.recorded_target(), interval);
+        let before = (self.file.is_some() && self.live && self.sim.series.len() != self.snap_len)
+            .then(|| self.sim.clone());
+        let prev_level = level(self.sim.recorded_target(), self.interval);
         let mut ck_error = None;
         let rec = {
-            let ck_path = ckpt.as_deref().filter(|_| file.is_some());
+            let ck_path = self.ckpt.as_deref().filter(|_| self.file.is_some());
+            let (name, progress, last_ck) = (self.name, self.progress, &mut self.last_ck);
             let mut between_rounds = |s: &Simulation| {
                 let Some(ck) = ck_path else { return };
                 if ck_error.is_some() || last_ck.elapsed().as_secs_f64() < MID_STAGE_CHECKPOINT_S {
@@ -589,89 +684,117 @@ fn run_inner(
                 }
                 match s.save_checkpoint(ck) {
                     Ok(()) => {
-                        last_ck = Instant::now();
+                        *last_ck = Instant::now();
                         progress.checkpoint(name, s);
                     }
                     Err(e) => ck_error = Some(e),
                 }
             };
-            sim.run_stage_with(&mut between_rounds).cloned()
+            self.sim.run_stage_with(&mut between_rounds).cloned()
         };
         if let Some(e) = ck_error {
             return Err(format!("mid-stage checkpoint: {e}"));
         }
-        live = true;
-        let Some(r) = rec else {
-            let msg = match &sim.stop {
-                Some(StopReason::Failed(m)) => m.clone(),
-                other => format!("stage failed ({other:?})"),
-            };
-            if let Some(mut f) = file {
-                if let Some(b) = &before {
-                    f.write_snapshot(&snapshot(b, next_index, want_p, want_c))
-                        .map_err(e2s)?;
-                }
-                f.write_main(&rows(&sim), Status::Failed, &msg, "failed")
-                    .map_err(e2s)?;
-                let h5 = f.consolidate().map_err(e2s)?;
-                export_paraview(&h5)?;
+        self.live = true;
+        match rec {
+            Some(r) => {
+                self.stage_output(&r, prev_level)?;
+                Ok(None)
             }
-            if let Some(ck) = &ckpt {
-                remove_if_exists(ck)?;
-            }
-            let outcome = Outcome::Failed(msg);
-            let last = sim.series.last().cloned();
-            progress.finish(name, &outcome, last.as_ref());
-            return Ok(SimResult {
-                name: name.into(),
-                outcome,
-                last,
-            });
-        };
-        progress.stage(name, &r, &sim);
-        let done = sim.is_done();
-        if let Some(f) = &mut file {
-            if level(r.target, interval) > prev_level || done {
-                f.write_snapshot(&snapshot(&sim, next_index, want_p, want_c))
-                    .map_err(e2s)?;
-                next_index += 1;
-                snap_len = sim.series.len();
-            }
-            if done {
-                let reason = sim.stop.as_ref().map(|s| s.name()).unwrap_or("");
-                f.write_main(&rows(&sim), Status::Done, "", reason)
-                    .map_err(e2s)?;
-            } else {
-                f.write_main(&rows(&sim), Status::Running, "", "")
-                    .map_err(e2s)?;
-                if let Some(ck) = &ckpt {
-                    sim.save_checkpoint(ck)?;
-                    last_ck = Instant::now();
-                }
-            }
+            None => self.failed(before.as_ref()).map(Some),
         }
     }
-    if let Some(f) = file {
-        let h5 = f.consolidate().map_err(e2s)?;
-        export_paraview(&h5)?;
+
+    /// After stage `r` (begun at snapshot level `prev_level`): the snapshot if due, the main file with the whole series, then the
+    /// checkpoint (this order is what makes a kill at any moment resumable).
+    fn stage_output(&mut self, r: &StageRecord, prev_level: u64) -> Result<(), String> {
+        self.progress.stage(self.name, r, &self.sim);
+        let done = self.sim.is_done();
+        let Some(f) = &mut self.file else {
+            return Ok(());
+        };
+        if level(r.target, self.interval) > prev_level || done {
+            f.write_snapshot(&snapshot(
+                &self.sim,
+                self.next_index,
+                self.want.0,
+                self.want.1,
+            ))
+            .map_err(e2s)?;
+            self.next_index += 1;
+            self.snap_len = self.sim.series.len();
+        }
+        if done {
+            let reason = self.sim.stop.as_ref().map(|s| s.name()).unwrap_or("");
+            f.write_main(&rows(&self.sim), Status::Done, "", reason)
+                .map_err(e2s)?;
+        } else {
+            f.write_main(&rows(&self.sim), Status::Running, "", "")
+                .map_err(e2s)?;
+            if let Some(ck) = &self.ckpt {
+                self.sim.save_checkpoint(ck)?;
+                self.last_ck = Instant::now();
+            }
+        }
+        Ok(())
     }
-    if let Some(ck) = &ckpt {
-        remove_if_exists(ck)?;
+
+    /// A failed stage: the snapshot of the state before it (if it had none), the file marked
+    /// failed and consolidated, the checkpoint removed.
+    fn failed(&mut self, before: Option<&Simulation>) -> Result<SimResult, String> {
+        let msg = match &self.sim.stop {
+            Some(StopReason::Failed(m)) => m.clone(),
+            other => format!("stage failed ({other:?})"),
+        };
+        if let Some(mut f) = self.file.take() {
+            if let Some(b) = before {
+                f.write_snapshot(&snapshot(b, self.next_index, self.want.0, self.want.1))
+                    .map_err(e2s)?;
+            }
+            f.write_main(&rows(&self.sim), Status::Failed, &msg, "failed")
+                .map_err(e2s)?;
+            let h5 = f.consolidate().map_err(e2s)?;
+            export_paraview(&h5)?;
+        }
+        if let Some(ck) = &self.ckpt {
+            remove_if_exists(ck)?;
+        }
+        let outcome = Outcome::Failed(msg);
+        let last = self.sim.series.last().cloned();
+        self.progress.finish(self.name, &outcome, last.as_ref());
+        Ok(SimResult {
+            name: self.name.into(),
+            outcome,
+            last,
+        })
     }
-    let reason = sim
-        .stop
-        .as_ref()
-        .map(|s| s.name())
-        .unwrap_or("")
-        .to_string();
-    let outcome = Outcome::Done(reason);
-    let last = sim.series.last().cloned();
-    progress.finish(name, &outcome, last.as_ref());
-    Ok(SimResult {
-        name: name.into(),
-        outcome,
-        last,
-    })
+
+    /// The end of a finished run: the file consolidated, its ParaView file written, the
+    /// checkpoint removed.
+    fn finish(self) -> Result<SimResult, String> {
+        if let Some(f) = self.file {
+            let h5 = f.consolidate().map_err(e2s)?;
+            export_paraview(&h5)?;
+        }
+        if let Some(ck) = &self.ckpt {
+            remove_if_exists(ck)?;
+        }
+        let reason = self
+            .sim
+            .stop
+            .as_ref()
+            .map(|s| s.name())
+            .unwrap_or("")
+            .to_string();
+        let outcome = Outcome::Done(reason);
+        let last = self.sim.series.last().cloned();
+        self.progress.finish(self.name, &outcome, last.as_ref());
+        Ok(SimResult {
+            name: self.name.into(),
+            outcome,
+            last,
+        })
+    }
 }
 
 /// Number of threads for `requested` (0 = all cores).
