@@ -308,6 +308,21 @@ pub fn summarize_file(path: &Path) -> SimulationSummary {
 
 fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
     let header = read_header(path).map_err(|e| e.to_string())?;
+    let cfg = fill_run(out, &header);
+    let d0 = cfg.sample.diameter;
+    let n0 = cfg.sample.n_particles as u64;
+    let rows: Vec<SeriesRow> = read_series(path).map_err(|e| e.to_string())?;
+    let eq_rows = fill_series(out, &rows);
+    fill_yield(out, &eq_rows, n0);
+    fill_work(out, &rows, n0, d0);
+    fill_snapshots(out, path, &header.snapshots, d0);
+    fill_yield_snapshot(out);
+    Ok(())
+}
+
+/// The run's identity, its scene (as far as it can be read), the key grouping it with its
+/// other seeds and what its scene implies (initial strength, NCL law slope); returns the scene.
+fn fill_run(out: &mut SimulationSummary, header: &crate::io::FileHeader) -> SceneConfig {
     let info = &header.info;
     out.name = info.name.clone();
     out.status = Some(header.status.as_str().to_string());
@@ -352,7 +367,12 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
     .map(|w| w.sigma0(d0));
     out.ncl_law_slope = compression_law_slope(b.weibull_modulus, b.size_effect);
 
-    let rows: Vec<SeriesRow> = read_series(path).map_err(|e| e.to_string())?;
+    cfg
+}
+
+/// The last stage's figures and the count of stages short of equilibrium; returns the stages
+/// at equilibrium (those the yield and NCL fits use).
+fn fill_series<'r>(out: &mut SimulationSummary, rows: &'r [SeriesRow]) -> Vec<&'r SeriesRow> {
     out.n_stages = rows.len();
     if let Some(last) = rows.last() {
         out.final_stress_pa = Some(last.sigma_v);
@@ -371,10 +391,14 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
             out.n_stages_not_equilibrium
         ));
     }
+    eq_rows
+}
+
+/// The yield point and the normal compression line beyond it, over the stages at equilibrium,
+/// when the run broke enough grains (of `n0` initially).
+fn fill_yield(out: &mut SimulationSummary, eq_rows: &[&SeriesRow], n0: u64) {
     let sigma: Vec<f64> = eq_rows.iter().map(|r| r.sigma_v).collect();
     let e: Vec<f64> = eq_rows.iter().map(|r| r.void_ratio).collect();
-
-    // Yield and the normal compression line beyond it.
     let broken = out.n_broken.unwrap_or(0);
     let min_broken =
         YIELD_MIN_BREAKAGES.max((YIELD_MIN_BREAKAGE_FRACTION * n0 as f64).ceil() as u64);
@@ -408,8 +432,11 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
                 .push("no NCL fit: fewer than 3 stages beyond yield".into());
         }
     }
+}
 
-    // Work against new surface (eq. 16), both per unit solid volume.
+/// Work against new surface (eq. 16), both per unit solid volume of the `n0` grains of
+/// diameter `d0`.
+fn fill_work(out: &mut SimulationSummary, rows: &[SeriesRow], n0: u64, d0: f64) {
     let vs = n0 as f64 * std::f64::consts::PI / 6.0 * d0.powi(3);
     let s0 = n0 as f64 * std::f64::consts::PI * d0 * d0;
     let ds: Vec<f64> = rows.iter().map(|r| (r.surface_area - s0) / vs).collect();
@@ -418,16 +445,18 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
         out.work_surface_slope_j_m2 = Some(f.slope);
         out.work_surface_r2 = Some(f.r2);
     }
+}
 
-    // Snapshots.
-    out.n_snapshots = header.snapshots.len();
+/// The metrics of each snapshot, and the fractal fit of the last one.
+fn fill_snapshots(out: &mut SimulationSummary, path: &Path, snapshots: &[u32], d0: f64) {
+    out.n_snapshots = snapshots.len();
     let s0_strength = out.initial_strength_pa;
     let norm = |v: Option<f64>| match (v, s0_strength) {
         (Some(v), Some(s)) if s > 0.0 => Some(v / s),
         _ => None,
     };
     let mut last_classes = None;
-    for &index in &header.snapshots {
+    for &index in snapshots {
         let snap = match read_snapshot(path, index) {
             Ok(s) => s,
             Err(err) => {
@@ -464,6 +493,10 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
             }
         }
     }
+}
+
+/// The snapshot nearest the yield stress and the normalised characteristic stress at yield.
+fn fill_yield_snapshot(out: &mut SimulationSummary) {
     if let Some(sy) = out.yield_stress_pa {
         if let Some(s) = out.snapshots.iter().min_by(|a, b| {
             (a.sigma_v_pa - sy)
@@ -485,7 +518,6 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
             out.yield_normalised_stress_interp = interpolate(&xs, &ys, sy);
         }
     }
-    Ok(())
 }
 
 /// The last snapshot's fractal fit into the summary.
