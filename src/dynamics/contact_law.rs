@@ -13,7 +13,10 @@
 //!   [`damping_coefficient_for_restitution`]). The total normal force is kept >= 0 (no
 //!   attraction).
 
+use super::contact_model::{Body, Contact, ContactModel, WallForce};
 use super::material::Material;
+use crate::geometry::walls::WallContact;
+use crate::math::*;
 
 /// Precomputed constants of the contact law of one scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,6 +60,211 @@ impl ContactLaw {
     #[inline]
     pub fn hertz_energy(&self, r_eff: f64, delta: f64) -> f64 {
         8.0 / 15.0 * self.e_star * (r_eff * delta).sqrt() * delta * delta
+    }
+}
+
+/// Contact-law constants of one listed pair, computed at each neighbour-list build from
+/// R* = r_i r_j / (r_i + r_j) and m* = 1 / (1/m_i + 1/m_j) (integration masses), so that the
+/// force evaluation needs no division beyond the unit normal's:
+/// - `hertz` = (4/3) E* sqrt(R*), N/m^(3/2): Fn = hertz delta^(3/2), kt = (6 G*/E*) hertz
+///   delta^(1/2) (= 8 G* sqrt(R* delta));
+/// - `damp` = c sqrt(2 E* m* sqrt(R*)), kg/(s m^(1/4)): gamma_n = c sqrt(m* kn') = damp
+///   delta^(1/4), kn' = 2 E* sqrt(R* delta).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct PairConst {
+    pub hertz: f64,
+    pub damp: f64,
+}
+
+/// The scene-wide inputs of a step's pair evaluations.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct HertzStep {
+    /// Grain–grain friction coefficient.
+    friction: f64,
+    /// 6 G*/E* = kt / (hertz delta^(1/2)).
+    kt_per_hertz: f64,
+    /// Time step for the tangential displacement increment, s.
+    dt: f64,
+}
+
+impl ContactModel for ContactLaw {
+    type PairConst = PairConst;
+    type Step = HertzStep;
+
+    #[inline(always)]
+    fn pair_const(&self, ri: f64, rj: f64, inv_mi: f64, inv_mj: f64) -> PairConst {
+        let r_eff = ri * rj / (ri + rj);
+        let m_eff = 1.0 / (inv_mi + inv_mj);
+        PairConst {
+            hertz: self.hertz_k * r_eff.sqrt(),
+            damp: self.damping_c * (2.0 * self.e_star * m_eff * r_eff.sqrt()).sqrt(),
+        }
+    }
+
+    #[inline(always)]
+    fn step(&self, dt: f64) -> HertzStep {
+        HertzStep {
+            friction: self.friction,
+            kt_per_hertz: 8.0 * self.g_star / self.hertz_k,
+            dt,
+        }
+    }
+
+    /// Hertz–Mindlin contact of spheres i < j. With n the unit normal from i to j,
+    /// delta = r_i + r_j - |x_j - x_i| - allowance:
+    /// Fn = max(hertz delta^(3/2) - damp delta^(1/4) v_n, 0), v_n = (v_j - v_i)·n; the
+    /// tangential velocity of j relative to i at the contact point is
+    /// v_t = (v_j - v_i) - n v_n - (a_i w_i + a_j w_j) × n, with arms a = r - delta/2; the
+    /// history (displacement of j relative to i at the contact, m) is rotated into the contact
+    /// plane, incremented by v_t dt and capped by Coulomb (|kt s| <= mu hertz delta^(3/2)).
+    /// The force on i is kt s - Fn n.
+    #[inline(always)]
+    fn pair<const FRICTION: bool, const VISCOUS: bool>(
+        kern: &HertzStep,
+        pk: &PairConst,
+        bi: &Body,
+        bj: &Body,
+        shear: &mut Vec3,
+        allowance: f64,
+    ) -> Option<Contact> {
+        let d = sub(bj.x, bi.x);
+        let dist2 = norm2(d);
+        let (ri, rj) = (bi.r, bj.r);
+        let sum = ri + rj;
+        if dist2 >= sum * sum {
+            if FRICTION {
+                *shear = [0.0; 3];
+            }
+            return None;
+        }
+        let dist = dist2.sqrt();
+        let delta = sum - dist - allowance;
+        if delta <= 0.0 {
+            if FRICTION {
+                *shear = [0.0; 3];
+            }
+            return None;
+        }
+        let nrm = scale(d, 1.0 / dist);
+        let sqrt_d = delta.sqrt();
+        let fel = pk.hertz * sqrt_d * delta;
+        let arm_i = ri - 0.5 * delta;
+        let arm_j = rj - 0.5 * delta;
+        let mut fnorm = fel;
+        let mut ft_i = [0.0; 3];
+        let mut tdir = [0.0; 3];
+        if VISCOUS || FRICTION {
+            let dv = sub(bj.v, bi.v);
+            let vn = dot(dv, nrm);
+            if VISCOUS {
+                fnorm = (fel - pk.damp * sqrt_d.sqrt() * vn).max(0.0);
+            }
+            if FRICTION {
+                let spin = cross(axpy(scale(bi.w, arm_i), arm_j, bj.w), nrm);
+                let vt = sub(axpy(dv, -vn, nrm), spin);
+                let s = axpy(rotate_history(*shear, nrm), kern.dt, vt);
+                let kt = kern.kt_per_hertz * pk.hertz * sqrt_d;
+                let (f, s) = coulomb(s, kt, kern.friction * fel);
+                *shear = s;
+                ft_i = f;
+                tdir = cross(nrm, ft_i);
+            }
+        }
+        Some(Contact {
+            force: axpy(ft_i, -fnorm, nrm),
+            torque_dir: tdir,
+            arm_i,
+            arm_j,
+            normal_force: fnorm,
+            overlap: delta,
+        })
+    }
+
+    /// Hertz–Mindlin contact of a sphere with a wall (R* = r, m* = m): the normal force with
+    /// viscous damping on the relative normal velocity (with `FRICTION`, of the contact
+    /// point), and with a history the tangential spring capped by Coulomb with the wall's
+    /// friction, opposing the sphere's displacement relative to the wall.
+    #[inline(always)]
+    fn wall<const FRICTION: bool, const VISCOUS: bool>(
+        &self,
+        b: &Body,
+        cw: &WallContact,
+        wall_friction: f64,
+        dt: f64,
+        shear: Option<&mut Vec3>,
+    ) -> WallForce {
+        let (r, delta, nrm) = (b.r, cw.overlap, cw.normal);
+        let sqrt_rd = (r * delta).sqrt();
+        let fel = self.hertz_k * sqrt_rd * delta;
+        let arm = r - 0.5 * delta;
+        let kn = 2.0 * self.e_star * sqrt_rd;
+        let mut fnorm = fel;
+        let mut ft = [0.0; 3];
+        let mut torque = [0.0; 3];
+        if VISCOUS || FRICTION {
+            let mut vrel = sub(b.v, cw.wall_velocity);
+            if FRICTION {
+                vrel = sub(vrel, scale(cross(b.w, nrm), arm));
+            }
+            let vn = dot(vrel, nrm);
+            if VISCOUS {
+                let m_eff = 1.0 / b.inv_m;
+                fnorm = (fnorm - self.damping_c * (m_eff * kn).sqrt() * vn).max(0.0);
+            }
+            if let Some(sref) = shear.filter(|_| FRICTION) {
+                let vt = sub(vrel, scale(nrm, vn));
+                let s = rotate_history(*sref, nrm);
+                let s = axpy(s, dt, vt);
+                let kt = 8.0 * self.g_star * sqrt_rd;
+                let (fts, s) = coulomb(s, kt, wall_friction * fel);
+                *sref = s;
+                // Force on the sphere opposes its displacement relative to the wall.
+                ft = scale(fts, -1.0);
+                torque = cross(scale(nrm, -arm), ft);
+            }
+        }
+        WallForce {
+            force: axpy(ft, fnorm, nrm),
+            torque,
+            arm,
+            stiffness: kn,
+        }
+    }
+}
+
+/// Projects a tangential history vector onto the plane normal to the unit vector `n`,
+/// keeping its length (the contact plane rotates with the grains): s' = (s - n (s·n))
+/// sqrt(|s|^2 / (|s|^2 - (s·n)^2)).
+#[inline(always)]
+fn rotate_history(s: Vec3, n: Vec3) -> Vec3 {
+    let sn = dot(s, n);
+    if sn == 0.0 {
+        return s;
+    }
+    let old = norm2(s);
+    let s2 = sub(s, scale(n, sn));
+    let new = old - sn * sn;
+    if new > 0.0 {
+        scale(s2, (old / new).sqrt())
+    } else {
+        s2
+    }
+}
+
+/// Tangential spring force kt s capped at `cap` (= mu Fn); returns (kt s, s) with s reduced
+/// to the sliding limit when the cap is reached.
+#[inline(always)]
+fn coulomb(s: Vec3, kt: f64, cap: f64) -> (Vec3, Vec3) {
+    let f = scale(s, kt);
+    let f2 = norm2(f);
+    if f2 > cap * cap {
+        if cap <= 0.0 {
+            return ([0.0; 3], [0.0; 3]);
+        }
+        let q = cap / f2.sqrt();
+        (scale(f, q), scale(s, q))
+    } else {
+        (f, s)
     }
 }
 

@@ -8,6 +8,7 @@
 //! - [`integration`]: [`IntegrationParameters`] (time step, damping, gravity, mass scaling).
 
 pub mod contact_law;
+pub mod contact_model;
 pub mod integration;
 pub mod material;
 pub mod particles;

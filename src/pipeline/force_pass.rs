@@ -26,57 +26,27 @@
 //! then over chunks in chunk order.
 
 use super::world::{ChunkFlag, Problem, WallAcc, World, MIN_CHUNKS_PER_TASK, PARTICLE_CHUNK};
-use crate::dynamics::contact_law::ContactLaw;
+pub(crate) use crate::dynamics::contact_law::PairConst;
+pub(crate) use crate::dynamics::contact_model::Body;
+use crate::dynamics::contact_model::{Contact, ContactModel};
 use crate::geometry::pairs::PairForce;
 use crate::geometry::Wall;
 use crate::math::*;
 use rayon::prelude::*;
 
-/// A sphere–sphere contact as evaluated by [`pair_force`].
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct Contact {
-    /// Total force on the first sphere i, N.
-    pub force: Vec3,
-    /// n × Ft_i, N (torque on i is `arm_i` times it, on j `arm_j` times it).
-    pub torque_dir: Vec3,
-    /// r_i - delta/2, m.
-    pub arm_i: f64,
-    /// r_j - delta/2, m.
-    pub arm_j: f64,
-    /// Normal force magnitude (elastic plus damping, >= 0), N.
-    pub normal_force: f64,
-    /// Overlap delta > 0, m.
-    pub overlap: f64,
-}
+/// The contact law of the pass: the [`World`]'s law, whose kernels the pass calls through
+/// [`ContactModel`] (a second law is a new type implementing it, and this alias).
+pub(crate) type Law = crate::dynamics::ContactLaw;
 
-impl Contact {
-    #[inline(always)]
-    fn record(&self) -> PairForce {
-        PairForce {
-            force: self.force,
-            torque_dir: self.torque_dir,
-            normal_force: self.normal_force,
-            overlap: self.overlap,
-        }
+/// The record of a contact for the analyses that read contacts after a step.
+#[inline(always)]
+fn record(c: &Contact) -> PairForce {
+    PairForce {
+        force: c.force,
+        torque_dir: c.torque_dir,
+        normal_force: c.normal_force,
+        overlap: c.overlap,
     }
-}
-
-/// The particle fields a pair evaluation reads, packed (96 bytes), loaded each step by the
-/// first half kick from the [`crate::dynamics::ParticleSet`].
-#[derive(Clone, Copy, Debug, Default)]
-#[repr(C)]
-pub(crate) struct Body {
-    /// Centre, m.
-    pub x: Vec3,
-    /// Radius, m.
-    pub r: f64,
-    /// Velocity (after the first half kick), m/s.
-    pub v: Vec3,
-    /// Inverse integration mass, 1/kg.
-    pub inv_m: f64,
-    /// Angular velocity (after the first half kick), rad/s.
-    pub w: Vec3,
-    pub _pad: f64,
 }
 
 /// Sum of the pair forces (N) and torques (N m) on one particle.
@@ -84,43 +54,6 @@ pub(crate) struct Body {
 pub(crate) struct Acc {
     pub f: Vec3,
     pub t: Vec3,
-}
-
-/// Contact-law constants of one listed pair, computed at each neighbour-list build from
-/// R* = r_i r_j / (r_i + r_j) and m* = 1 / (1/m_i + 1/m_j) (integration masses), so that the
-/// force evaluation needs no division beyond the unit normal's:
-/// - `hertz` = (4/3) E* sqrt(R*), N/m^(3/2): Fn = hertz delta^(3/2), kt = (6 G*/E*) hertz
-///   delta^(1/2) (= 8 G* sqrt(R* delta));
-/// - `damp` = c sqrt(2 E* m* sqrt(R*)), kg/(s m^(1/4)): gamma_n = c sqrt(m* kn') = damp
-///   delta^(1/4), kn' = 2 E* sqrt(R* delta).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct PairConst {
-    pub hertz: f64,
-    pub damp: f64,
-}
-
-impl PairConst {
-    /// The constants of spheres of radii `ri`, `rj` (m) and inverse masses `inv_mi`, `inv_mj`
-    /// (1/kg).
-    pub fn new(law: &ContactLaw, ri: f64, rj: f64, inv_mi: f64, inv_mj: f64) -> Self {
-        let r_eff = ri * rj / (ri + rj);
-        let m_eff = 1.0 / (inv_mi + inv_mj);
-        Self {
-            hertz: law.hertz_k * r_eff.sqrt(),
-            damp: law.damping_c * (2.0 * law.e_star * m_eff * r_eff.sqrt()).sqrt(),
-        }
-    }
-}
-
-/// The scene-wide inputs of a pair evaluation.
-#[derive(Clone, Copy, Debug)]
-struct Kernel {
-    /// Grain–grain friction coefficient.
-    friction: f64,
-    /// 6 G*/E* = kt / (hertz delta^(1/2)).
-    kt_per_hertz: f64,
-    /// Time step for the tangential displacement increment, s.
-    dt: f64,
 }
 
 /// How the pairs are split between parallel tasks (see the module documentation); rebuilt
@@ -237,10 +170,10 @@ fn released(release: &[(usize, f64)], k: usize) -> Option<f64> {
 /// is cleared.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn eval_pair<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
+fn eval_pair<L: ContactModel, const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
     b: &[Body],
-    kern: &Kernel,
-    pk: &PairConst,
+    kern: &L::Step,
+    pk: &L::PairConst,
     release: &[(usize, f64)],
     k: usize,
     i: usize,
@@ -253,13 +186,13 @@ fn eval_pair<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
             if FRICTION {
                 *shear = [0.0; 3];
             }
-            return pair_force::<false, VISCOUS>(b, kern, pk, i, j, &mut dummy, allowance);
+            return L::pair::<false, VISCOUS>(kern, pk, &b[i], &b[j], &mut dummy, allowance);
         }
     }
     if FRICTION {
-        pair_force::<true, VISCOUS>(b, kern, pk, i, j, shear, 0.0)
+        L::pair::<true, VISCOUS>(kern, pk, &b[i], &b[j], shear, 0.0)
     } else {
-        pair_force::<false, VISCOUS>(b, kern, pk, i, j, &mut dummy, 0.0)
+        L::pair::<false, VISCOUS>(kern, pk, &b[i], &b[j], &mut dummy, 0.0)
     }
 }
 
@@ -286,15 +219,15 @@ fn add_to_j<const FRICTION: bool>(acc: &mut Acc, c: &Contact) {
 /// (same slots as `b`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn scatter_run<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
+fn scatter_run<L: ContactModel, const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
     b: &[Body],
     acc: &mut [Acc],
     base: usize,
-    kern: &Kernel,
+    kern: &L::Step,
     release: &[(usize, f64)],
     k0: usize,
     keys: &[u64],
-    pk: &[PairConst],
+    pk: &[L::PairConst],
     out: &mut [PairForce],
     shear: &mut [Vec3],
 ) {
@@ -304,9 +237,9 @@ fn scatter_run<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
         let i = (key >> 32) as usize - base;
         let j = (key & 0xffff_ffff) as usize - base;
         let s = if FRICTION { &mut shear[kl] } else { &mut dummy };
-        match eval_pair::<FRICTION, VISCOUS, RELEASE>(b, kern, pk, release, k0 + kl, i, j, s) {
+        match eval_pair::<L, FRICTION, VISCOUS, RELEASE>(b, kern, pk, release, k0 + kl, i, j, s) {
             Some(c) => {
-                *o = c.record();
+                *o = record(&c);
                 add_to_i::<FRICTION>(&mut acc[i], &c);
                 add_to_j::<FRICTION>(&mut acc[j], &c);
             }
@@ -434,7 +367,7 @@ impl World {
         self.pair_k.clear();
         self.pair_k.extend(self.pairs.keys.iter().map(|&key| {
             let (i, j) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
-            PairConst::new(&law, p.radius[i], p.radius[j], p.inv_mass[i], p.inv_mass[j])
+            law.pair_const(p.radius[i], p.radius[j], p.inv_mass[i], p.inv_mass[j])
         }));
         self.pair_k_stamp = Some((self.list_version, law));
     }
@@ -452,11 +385,7 @@ impl World {
         self.segments
             .plan(&self.pairs.keys, n, want, self.list_version);
         self.update_pair_consts();
-        let kern = Kernel {
-            friction: self.law.friction,
-            kt_per_hertz: 8.0 * self.law.g_star / self.law.hertz_k,
-            dt: self.dt,
-        };
+        let kern = self.law.step(self.dt);
         let pair_k = &self.pair_k[..];
         let release = &self.release_pairs[..];
         let keys = &self.pairs.keys[..];
@@ -471,7 +400,7 @@ impl World {
         }
 
         if self.segments.count() == 1 {
-            scatter_run::<FRICTION, VISCOUS, RELEASE>(
+            scatter_run::<Law, FRICTION, VISCOUS, RELEASE>(
                 bodies,
                 &mut self.acc,
                 0,
@@ -509,7 +438,7 @@ impl World {
                         } else {
                             &mut dummy
                         };
-                        *o = eval_pair::<FRICTION, VISCOUS, RELEASE>(
+                        *o = eval_pair::<Law, FRICTION, VISCOUS, RELEASE>(
                             bodies, &kern, &pair_k[k], release, k, i, j, s,
                         );
                     }
@@ -547,7 +476,7 @@ impl World {
                     } else {
                         &mut [][..]
                     };
-                    scatter_run::<FRICTION, VISCOUS, RELEASE>(
+                    scatter_run::<Law, FRICTION, VISCOUS, RELEASE>(
                         b,
                         acc,
                         base,
@@ -561,7 +490,7 @@ impl World {
                     );
                     out[z] = PairForce::default();
                     if let Some(ct) = ct {
-                        out[z] = ct.record();
+                        out[z] = record(ct);
                         let i = (keys[ck] >> 32) as usize;
                         add_to_i::<FRICTION>(&mut acc[i - base], ct);
                     }
@@ -573,7 +502,7 @@ impl World {
                 } else {
                     &mut [][..]
                 };
-                scatter_run::<FRICTION, VISCOUS, RELEASE>(
+                scatter_run::<Law, FRICTION, VISCOUS, RELEASE>(
                     b,
                     acc,
                     base,
@@ -595,14 +524,14 @@ impl World {
 /// `stride`, column `fq` for a frictional wall, `usize::MAX` otherwise).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn wall_contacts<const FRICTION: bool, const VISCOUS: bool>(
+fn wall_contacts<L: ContactModel, const FRICTION: bool, const VISCOUS: bool>(
     wall: &Wall,
     wi: usize,
     fq: usize,
     stride: usize,
     cand: &[u32],
     base: usize,
-    law: &ContactLaw,
+    law: &L,
     dt: f64,
     bodies: &[Body],
     acc: &mut [Acc],
@@ -631,44 +560,18 @@ fn wall_contacts<const FRICTION: bool, const VISCOUS: bool>(
                 wall: wi,
             };
         }
-        let nrm = cw.normal;
-        let sqrt_rd = (r * delta).sqrt();
-        let fel = law.hertz_k * sqrt_rd * delta;
-        let arm = r - 0.5 * delta;
-        let mut fnorm = fel;
-        let mut ft = [0.0; 3];
+        let shear = (FRICTION && fq != usize::MAX).then(|| &mut wsh[k * stride + fq]);
+        let wf = law.wall::<FRICTION, VISCOUS>(b, &cw, wall.friction, dt, shear);
         let a = &mut acc[k];
-        if VISCOUS || FRICTION {
-            let mut vrel = sub(b.v, cw.wall_velocity);
-            if FRICTION {
-                vrel = sub(vrel, scale(cross(b.w, nrm), arm));
-            }
-            let vn = dot(vrel, nrm);
-            if VISCOUS {
-                let m_eff = 1.0 / b.inv_m;
-                let kn = 2.0 * law.e_star * sqrt_rd;
-                fnorm = (fnorm - law.damping_c * (m_eff * kn).sqrt() * vn).max(0.0);
-            }
-            if FRICTION && fq != usize::MAX {
-                let vt = sub(vrel, scale(nrm, vn));
-                let sref = &mut wsh[k * stride + fq];
-                let s = rotate_history(*sref, nrm);
-                let s = axpy(s, dt, vt);
-                let kt = 8.0 * law.g_star * sqrt_rd;
-                let (fts, s) = coulomb(s, kt, wall.friction * fel);
-                *sref = s;
-                // Force on the sphere opposes its displacement relative to the wall.
-                ft = scale(fts, -1.0);
-                a.t = add(a.t, cross(scale(nrm, -arm), ft));
-            }
+        if FRICTION && fq != usize::MAX {
+            a.t = add(a.t, wf.torque);
         }
-        let fw = axpy(ft, fnorm, nrm);
-        a.f = add(a.f, fw);
-        let cp = axpy(x, -arm, nrm);
-        aw.force = sub(aw.force, fw);
-        aw.moment = sub(aw.moment, cross(sub(cp, wall.reference_point()), fw));
+        a.f = add(a.f, wf.force);
+        let cp = axpy(x, -wf.arm, cw.normal);
+        aw.force = sub(aw.force, wf.force);
+        aw.moment = sub(aw.moment, cross(sub(cp, wall.reference_point()), wf.force));
         aw.contacts += 1;
-        aw.stiffness += 2.0 * law.e_star * sqrt_rd;
+        aw.stiffness += wf.stiffness;
     }
 }
 
@@ -738,7 +641,7 @@ impl World {
                     for (wi, (wall, aw)) in walls.iter().zip(wacc.iter_mut()).enumerate() {
                         let e = c * n_walls + wi;
                         let list = &cand[cand_start[e] as usize..cand_start[e + 1] as usize];
-                        wall_contacts::<FRICTION, VISCOUS>(
+                        wall_contacts::<Law, FRICTION, VISCOUS>(
                             wall,
                             wi,
                             fric_slot[wi],
@@ -874,117 +777,6 @@ pub(super) fn sign(x: f64) -> f64 {
     } else {
         0.0
     }
-}
-
-/// Projects a tangential history vector onto the plane normal to the unit vector `n`,
-/// keeping its length (the contact plane rotates with the grains): s' = (s - n (s·n))
-/// sqrt(|s|^2 / (|s|^2 - (s·n)^2)).
-#[inline(always)]
-fn rotate_history(s: Vec3, n: Vec3) -> Vec3 {
-    let sn = dot(s, n);
-    if sn == 0.0 {
-        return s;
-    }
-    let old = norm2(s);
-    let s2 = sub(s, scale(n, sn));
-    let new = old - sn * sn;
-    if new > 0.0 {
-        scale(s2, (old / new).sqrt())
-    } else {
-        s2
-    }
-}
-
-/// Tangential spring force kt s capped at `cap` (= mu Fn); returns (kt s, s) with s reduced
-/// to the sliding limit when the cap is reached.
-#[inline(always)]
-fn coulomb(s: Vec3, kt: f64, cap: f64) -> (Vec3, Vec3) {
-    let f = scale(s, kt);
-    let f2 = norm2(f);
-    if f2 > cap * cap {
-        if cap <= 0.0 {
-            return ([0.0; 3], [0.0; 3]);
-        }
-        let q = cap / f2.sqrt();
-        (scale(f, q), scale(s, q))
-    } else {
-        (f, s)
-    }
-}
-
-/// Hertz–Mindlin contact of spheres `i` < `j` of `b` with pair constants `pk`, acting on the
-/// overlap minus `allowance` (m); `None` when they do not touch. Updates the tangential
-/// history `shear` (displacement of j relative to i at the contact, m; cleared when not
-/// touching).
-///
-/// With n the unit normal from i to j, delta = r_i + r_j - |x_j - x_i| - allowance:
-/// Fn = max(hertz delta^(3/2) - damp delta^(1/4) v_n, 0), v_n = (v_j - v_i)·n; the tangential
-/// velocity of j relative to i at the contact point is
-/// v_t = (v_j - v_i) - n v_n - (a_i w_i + a_j w_j) × n, with arms a = r - delta/2; the history
-/// is rotated into the contact plane, incremented by v_t dt and capped by Coulomb
-/// (|kt s| <= mu hertz delta^(3/2)). The force on i is kt s - Fn n.
-#[inline(always)]
-fn pair_force<const FRICTION: bool, const VISCOUS: bool>(
-    b: &[Body],
-    kern: &Kernel,
-    pk: &PairConst,
-    i: usize,
-    j: usize,
-    shear: &mut Vec3,
-    allowance: f64,
-) -> Option<Contact> {
-    let (bi, bj) = (&b[i], &b[j]);
-    let d = sub(bj.x, bi.x);
-    let dist2 = norm2(d);
-    let (ri, rj) = (bi.r, bj.r);
-    let sum = ri + rj;
-    if dist2 >= sum * sum {
-        if FRICTION {
-            *shear = [0.0; 3];
-        }
-        return None;
-    }
-    let dist = dist2.sqrt();
-    let delta = sum - dist - allowance;
-    if delta <= 0.0 {
-        if FRICTION {
-            *shear = [0.0; 3];
-        }
-        return None;
-    }
-    let nrm = scale(d, 1.0 / dist);
-    let sqrt_d = delta.sqrt();
-    let fel = pk.hertz * sqrt_d * delta;
-    let arm_i = ri - 0.5 * delta;
-    let arm_j = rj - 0.5 * delta;
-    let mut fnorm = fel;
-    let mut ft_i = [0.0; 3];
-    let mut tdir = [0.0; 3];
-    if VISCOUS || FRICTION {
-        let dv = sub(bj.v, bi.v);
-        let vn = dot(dv, nrm);
-        if VISCOUS {
-            fnorm = (fel - pk.damp * sqrt_d.sqrt() * vn).max(0.0);
-        }
-        if FRICTION {
-            let spin = cross(axpy(scale(bi.w, arm_i), arm_j, bj.w), nrm);
-            let vt = sub(axpy(dv, -vn, nrm), spin);
-            let s = axpy(rotate_history(*shear, nrm), kern.dt, vt);
-            let kt = kern.kt_per_hertz * pk.hertz * sqrt_d;
-            let (f, s) = coulomb(s, kt, kern.friction * fel);
-            *shear = s;
-            ft_i = f;
-            tdir = cross(nrm, ft_i);
-        }
-    }
-    Some(Contact {
-        force: axpy(ft_i, -fnorm, nrm),
-        torque_dir: tdir,
-        arm_i,
-        arm_j,
-        normal_force: fnorm,
-        overlap: delta,
-    })
 }
 
 #[cfg(test)]
