@@ -1,5 +1,5 @@
 //! Reproduces a failed stage of a campaign simulation and traces the particle that failed.
-//! Usage: cargo run --release --example escape -- CAMPAIGN.yaml SIM_NAME TARGET_MPA ID
+//! Usage: cargo run --release -p dembreak-tools --bin escape -- CAMPAIGN.yaml SIM_NAME TARGET_MPA ID
 //! Runs SIM_NAME to the recorded stage at TARGET_MPA (checkpoint /tmp/escape-<SIM>.ckpt, reused
 //! when present), then replays the next stage round by round (equilibrium, breakage,
 //! separation) and prints particle ID's state every 20 steps of the round in which it fails.

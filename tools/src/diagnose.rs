@@ -1,7 +1,7 @@
 //! Diagnoses a checkpoint: runs its next stage for at most SECONDS and prints, every check,
 //! the particle count, smallest radius, deepest generation, time step, active sibling
 //! releases and the neighbour-list rebuild rate.
-//! Usage: cargo run --release --example diagnose -- FILE.ckpt [SECONDS]
+//! Usage: cargo run --release -p dembreak-tools --bin diagnose -- FILE.ckpt [SECONDS]
 use dembreak::oedometer::Simulation;
 
 fn main() {

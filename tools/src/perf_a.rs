@@ -1,7 +1,7 @@
 //! A short fixed run of benchmark scene (a) for instruction-count profiling:
 //!
-//!     cargo build --release --example perf_a
-//!     valgrind --tool=callgrind --dump-instr=no target/release/examples/perf_a
+//!     cargo build --release -p dembreak-tools --bin perf_a
+//!     valgrind --tool=callgrind --dump-instr=no target/release/perf_a
 //!     callgrind_annotate callgrind.out.<pid>
 //!
 //! Builds `scenes::peer_oedometer(857)` (or 20000 with argument `b`), warms it up for 2 000

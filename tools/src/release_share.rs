@@ -1,7 +1,7 @@
 //! Of the grains nearest to breaking in a checkpoint (characteristic stress / strength above a
 //! threshold), how many are fragments whose sibling-overlap release is still active, and how
 //! large a share of their largest contact force is the sibling contact.
-//! Usage: cargo run --release --example release_share -- FILE.ckpt [THRESHOLD]
+//! Usage: cargo run --release -p dembreak-tools --bin release_share -- FILE.ckpt [THRESHOLD]
 use dembreak::breakage::stress::principal_stresses;
 use dembreak::oedometer::Simulation;
 use std::collections::HashSet;
