@@ -1,7 +1,13 @@
 #!/usr/bin/env python3
-"""Figures of a folder of dembreak simulations (every DIR/*.h5), written as PNGs into DIR.
+"""Figures of a folder of dembreak simulations, written as PNGs into OUT (default DIR).
 
-Usage: figures.py DIR
+Usage: figures.py DIR [OUT]
+
+DIR holds simulation files (DIR/*.h5), or the compact records that scripts/compact.py makes of
+them (DIR/<name>.run.json, read where no <name>.h5 is present) beside each one's
+`dembreak summary --json` output (DIR/<name>.json), as results/paper/runs/<campaign>/ does.
+The runs of one criterion are drawn in one colour in Fig. 1 (every seed, faintly, and the
+mean over the seeds at each stage both reached).
 
 fig1_compression.png      log e vs log sigma_v, every simulation, with the law's slope 1/(2b)
 fig3_normalised_stress.png e and particle count vs mean characteristic stress / initial strength
@@ -59,6 +65,20 @@ def diametric_factor(criterion):
 
 
 def load(path):
+    """The data of one simulation that the figures draw, from its HDF5 file or its compact
+    record (a `.run.json` written by scripts/compact.py from this function's result)."""
+    if path.endswith(".run.json"):
+        with open(path) as f:
+            sim = json.load(f)
+        def arr(v):  # null (a non-finite value in the file) back to NaN
+            return np.asarray([np.nan if x is None else x for x in v])
+
+        sim["series"] = {k: arr(v) for k, v in sim["series"].items()}
+        for q in sim["snaps"]:
+            q["sizes"] = {k: arr(v).astype(float) for k, v in q["sizes"].items()}
+            q["mean_cs"] = np.nan if q["mean_cs"] is None else q["mean_cs"]
+            q["sizes"]["count"] = q["sizes"]["count"].astype(np.uint64)
+        return sim
     with h5py.File(path, "r") as f:
         a = f.attrs
         cfg = str(a["config_yaml"])
@@ -95,7 +115,15 @@ def load(path):
 
 
 def summaries(out, files):
-    """Per-simulation objects of `dembreak summary OUT --json`, by name."""
+    """Per-simulation objects of `dembreak summary OUT --json`, by name. Without HDF5 files,
+    from the per-simulation summaries OUT/<name>.json."""
+    if not any(f.endswith(".h5") for f in files):
+        items = []
+        for f in files:
+            with open(f[: -len(".run.json")] + ".json") as g:
+                o = json.load(g)
+            items.extend(o if isinstance(o, list) else [o])
+        return {o["name"]: o for o in items if not o.get("group")}
     cached = os.path.join(out, "summary.json")
     if os.path.exists(cached) and all(os.path.getmtime(cached) >= os.path.getmtime(f) for f in files):
         with open(cached) as f:
@@ -116,6 +144,12 @@ def fractal_line(fit):
         return None
     return (fit["fractal_d_min_m"], fit["fractal_d_max_m"], fit["fractal_intercept"],
             fit["fractal_dimension"])
+
+
+def seedless(name):
+    """A simulation's name without its seed (`q-m3.3-s2-paper` -> `q-m3.3-paper`): the runs
+    that differ only in the seed share it."""
+    return re.sub(r"-s\d+(?=-|$)", "", name)
 
 
 def plain_log(*axes, leads=(1, 2, 5)):
@@ -149,8 +183,19 @@ def save(fig, out, name):
     print(path)
 
 
-def main(out):
-    files = sorted(glob.glob(os.path.join(out, "*.h5")))
+def run_files(src):
+    """DIR/*.h5, and DIR/*.run.json of the simulations without an HDF5 file."""
+    h5 = sorted(glob.glob(os.path.join(src, "*.h5")))
+    have = {os.path.basename(f)[: -len(".h5")] for f in h5}
+    compact = [f for f in sorted(glob.glob(os.path.join(src, "*.run.json")))
+               if os.path.basename(f)[: -len(".run.json")] not in have]
+    return h5 + compact
+
+
+def main(src, out=None):
+    out = out or src
+    os.makedirs(out, exist_ok=True)
+    files = run_files(src)
     sims = []
     for p in files:
         try:
@@ -158,16 +203,38 @@ def main(out):
         except (OSError, KeyError) as err:
             print("skipping %s: %s" % (p, err), file=sys.stderr)
     if not sims:
-        sys.exit("no readable simulation files in %s" % out)
-    summary = summaries(out, files)
+        sys.exit("no readable simulation files in %s" % src)
+    summary = summaries(src, files)
 
     # Fig. 1: log e vs log sigma_v with the compression law's slope.
     fig, ax = plt.subplots(figsize=(6, 4.5))
     drawn = set()
+    groups = {}
+    for s in sims:
+        groups.setdefault(seedless(s["name"]), []).append(s)
+    for key, members in groups.items():
+        if len(members) == 1:
+            continue
+        # Seeds of one criterion: each faintly, and the mean e and sigma_v stage by stage
+        # over the stages every seed reached (the stages share their targets).
+        n = min(len(g["series"]["sigma_v"]) for g in members)
+        colour = None
+        for g in members:
+            sv, e = g["series"]["sigma_v"], g["series"]["void_ratio"]
+            ok = (sv > 0) & (e > 0)
+            line = ax.loglog(sv[ok] / 1e6, e[ok], "-", lw=0.7, alpha=0.35, color=colour)[0]
+            colour = line.get_color()
+        if n > 0:
+            sv = np.mean([g["series"]["sigma_v"][:n] for g in members], axis=0)
+            e = np.mean([g["series"]["void_ratio"][:n] for g in members], axis=0)
+            ok = (sv > 0) & (e > 0)
+            ax.loglog(sv[ok] / 1e6, e[ok], "-", lw=1.8, color=colour,
+                      label="%s: mean of %d seeds" % (key, len(members)))
     for s in sims:
         sv, e = s["series"]["sigma_v"], s["series"]["void_ratio"]
         ok = (sv > 0) & (e > 0)
-        ax.loglog(sv[ok] / 1e6, e[ok], ".-", ms=3, label=s["name"])
+        if len(groups[seedless(s["name"])]) == 1:
+            ax.loglog(sv[ok] / 1e6, e[ok], ".-", ms=3, label=s["name"])
         if s["b"] > 0 and s["m"] not in drawn and ok.any():
             drawn.add(s["m"])
             slope = 1.0 / (2.0 * s["b"])
@@ -319,6 +386,6 @@ def main(out):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 2:
+    if len(sys.argv) not in (2, 3):
         sys.exit(__doc__)
-    main(sys.argv[1])
+    main(*sys.argv[1:])

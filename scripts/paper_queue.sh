@@ -12,9 +12,13 @@
 # SIM       simulation names as `dembreak validate CAMPAIGN.yaml` lists them
 #
 # Writes RUN_DIR/<sim>.log (the simulation's log lines) and, when a simulation has ended
-# (done, or stopped by a guard, or failed), results/paper/runs/<campaign name>/<sim>.json:
-# `dembreak summary --json` of that simulation's file alone, with the binary named in
-# results/paper/runs/<campaign name>/<sim>.binary. Run two queues side by side for two cores.
+# (done, or stopped by a guard, or failed), into results/paper/runs/<campaign name>/:
+#   <sim>.json      `dembreak summary --json` of that simulation's file alone
+#   <sim>.run.json  its compact record (scripts/compact.py: series and size classes), which
+#                   scripts/figures.py draws where the HDF5 file is gone
+#   <sim>.binary    the name of the binary that ran it
+# Needs the project's Python environment (bash scripts/setup.sh). Run two queues side by side
+# for two cores.
 set -euo pipefail
 [ $# -ge 4 ] || { echo "usage: $0 BINARY CAMPAIGN.yaml RUN_DIR SIM..." >&2; exit 2; }
 bin=$(realpath "$1"); campaign=$2; dir=$3; shift 3
@@ -36,6 +40,7 @@ for sim in "$@"; do
     ln -s "$(realpath "$dir/$sim.h5")" "$one/$sim.h5"
     "$bin" summary "$one" --json >"$out/$sim.json.tmp"
     mv "$out/$sim.json.tmp" "$out/$sim.json"
+    "$repo/scripts/python" "$repo/scripts/compact.py" "$dir/$sim.h5" "$out/$sim.run.json"
     echo "$(basename "$bin")" >"$out/$sim.binary"
     rm -rf "$one"
 done

@@ -1,0 +1,46 @@
+#!/usr/bin/env python3
+"""Compact record of a dembreak simulation file, for keeping in git where the HDF5 file is not.
+
+Usage: compact.py FILE.h5 OUT.run.json
+
+Writes what scripts/figures.py draws (its `load`): the root attributes it uses, every /series
+column, and per snapshot its stress, void ratio, size-class table (/snapshots/*/sizes) and
+mean characteristic stress. No per-particle or per-contact array is kept. figures.py reads
+OUT.run.json wherever the HDF5 file is absent.
+"""
+
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from figures import load  # noqa: E402
+
+
+def plain(v):
+    """JSON-ready lists of numpy arrays (non-finite values as null)."""
+    if hasattr(v, "tolist"):
+        v = v.tolist()
+    if isinstance(v, list):
+        return [plain(x) for x in v]
+    if isinstance(v, float) and v != v or v in (float("inf"), float("-inf")):
+        return None
+    return v
+
+
+def main(src, dst):
+    sim = load(src)
+    sim["series"] = {k: plain(v) for k, v in sim["series"].items()}
+    for q in sim["snaps"]:
+        q["sizes"] = {k: plain(v) for k, v in q["sizes"].items()}
+        q["mean_cs"] = plain(q["mean_cs"])
+    tmp = dst + ".tmp"
+    with open(tmp, "w") as f:
+        json.dump(sim, f, separators=(",", ":"))
+    os.replace(tmp, dst)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    main(*sys.argv[1:])
