@@ -1,0 +1,201 @@
+#!/usr/bin/env python3
+"""The paper study's table and Weibull-modulus sweep, from the committed per-run summaries.
+
+Usage: paper_study.py RESULTS_DIR        (e.g. results/paper)
+
+Reads RESULTS_DIR/runs/<campaign>/<sim>.json (`dembreak summary --json` of each finished
+simulation, written by scripts/paper_queue.sh) and, for the fines of p, <sim>.run.json
+(scripts/compact.py). Computes nothing the summaries hold: it groups, averages over seeds
+and fits the sweep. Writes into RESULTS_DIR:
+
+table.md, table.json  one row per measure, per criterion the paper's value beside dembreak's
+                      mean +- sample standard deviation over the seeds of campaign `paper`
+                      (and the one `paper-ramp` run), with the number of runs
+m_sweep.png, m_sweep.json  NCL slope against m/6 (the compression law's 1/(2b), b = 3/m) for
+                      q and Fmax/d^2 (campaigns `paper-m-sweep` and, for m = 3.3, `paper`), with
+                      the least-squares line and the 95 % confidence interval of its slope
+"""
+
+import glob
+import json
+import math
+import os
+import sys
+
+CRITERIA = ["q", "fmax", "sigma1", "p"]
+# The paper's reported values (docs: ../shared/reference/physics.md, section 3), as text.
+PAPER = {
+    "yield stress (MPa)": {"q": "~11", "fmax": "between", "sigma1": "between", "p": "~5"},
+    "normalised particle stress at yield": {c: "~0.3" for c in CRITERIA},
+    "mean coordination at yield": {c: "~5" for c in CRITERIA},
+    "NCL slope": {"q": "~0.5", "fmax": "~0.5", "sigma1": "bends", "p": "not linear"},
+    "NCL R^2": {"q": "0.92", "fmax": "0.93", "sigma1": "0.85", "p": "0.11"},
+    "final fractal dimension D": {"q": "~2.5", "fmax": "~2.5", "sigma1": "> 3, not linear",
+                                  "p": "none (uniform)"},
+    "D range (mm)": {c: "" for c in CRITERIA},
+    "final stress (MPa)": {"q": "45", "fmax": "", "sigma1": "", "p": "17"},
+    "final particle count": {c: "~25 000 late" for c in CRITERIA},
+    "mass finer than 1.26 mm at >= 17 MPa (%)": {"q": "", "fmax": "", "sigma1": "",
+                                                 "p": "> 90"},
+}
+
+
+def runs(results, campaign):
+    out = []
+    for f in sorted(glob.glob(os.path.join(results, "runs", campaign, "*.json"))):
+        if f.endswith(".run.json"):
+            continue
+        with open(f) as g:
+            o = json.load(g)
+        for s in o if isinstance(o, list) else [o]:
+            if s.get("group"):
+                continue
+            compact = f[: -len(".json")] + ".run.json"
+            s["_compact"] = compact if os.path.exists(compact) else None
+            out.append(s)
+    return out
+
+
+def finer_than(s, d_mm=1.26, at_pa=17e6):
+    """Mass percent of particles finer than d_mm at the first snapshot at or past at_pa, and
+    that snapshot's stress (MPa); None if the run has no such snapshot."""
+    if not s["_compact"]:
+        return None
+    with open(s["_compact"]) as f:
+        c = json.load(f)
+    for q in c["snaps"]:
+        if q["sigma"] >= at_pa * (1 - 1e-6):
+            z = q["sizes"]
+            pct = 100 * sum(m for d, m in zip(z["diameter"], z["mass_fraction"])
+                            if d < d_mm * 1e-3 * (1 - 1e-6))
+            return pct, q["sigma"] / 1e6
+    return None
+
+
+def measures(s):
+    """The table's measures of one run (None where the run has no value)."""
+    d = s.get("fractal_dimension")
+    rng = None
+    if d is not None:
+        rng = "%.2f-%.2f" % (s["fractal_d_min_m"] * 1e3, s["fractal_d_max_m"] * 1e3)
+    ft = finer_than(s)
+    mpa = lambda v: None if v is None else v / 1e6  # noqa: E731
+    return {
+        "yield stress (MPa)": mpa(s.get("yield_stress_pa")),
+        "normalised particle stress at yield": s.get("yield_normalised_stress"),
+        "mean coordination at yield": s.get("yield_mean_coordination"),
+        "NCL slope": s.get("ncl_slope"),
+        "NCL R^2": s.get("ncl_r2"),
+        "final fractal dimension D": d,
+        "D range (mm)": rng,
+        "final stress (MPa)": mpa(s.get("final_stress_pa")),
+        "final particle count": s.get("n_particles"),
+        "mass finer than 1.26 mm at >= 17 MPa (%)": None if ft is None else ft[0],
+    }
+
+
+def stats(vals):
+    """'mean +- sd (n k)' of the numbers in vals, ranges listed, '-' if none."""
+    nums = [v for v in vals if isinstance(v, (int, float))]
+    text = [v for v in vals if isinstance(v, str)]
+    if text:
+        return "; ".join(text)
+    if not nums:
+        return "-"
+    m = sum(nums) / len(nums)
+    if len(nums) == 1:
+        return "%.4g (n 1)" % m
+    sd = math.sqrt(sum((v - m) ** 2 for v in nums) / (len(nums) - 1))
+    return "%.4g +- %.2g (n %d)" % (m, sd, len(nums))
+
+
+def table(results):
+    paper = runs(results, "paper")
+    ramp = runs(results, "paper-ramp")
+    rows, data = [], {}
+    head = "| measure | " + " | ".join(
+        "%s: paper | %s: dembreak (paper release) | %s: ramp" % (c, c, c) for c in CRITERIA) + " |"
+    rows.append(head)
+    rows.append("|" + "---|" * (1 + 3 * len(CRITERIA)))
+    for key in PAPER:
+        cells = []
+        for c in CRITERIA:
+            ours = [measures(s)[key] for s in paper if s["criterion"] == c]
+            theirs = [measures(s)[key] for s in ramp if s["criterion"] == c]
+            data.setdefault(c, {})[key] = {"paper": PAPER[key][c], "dembreak": ours,
+                                           "ramp": theirs}
+            cells += [PAPER[key][c], stats(ours), stats(theirs)]
+        rows.append("| %s | %s |" % (key, " | ".join(cells)))
+    stops = []
+    for s in paper + ramp:
+        stops.append("%s (%s): %s at %.2f MPa, N %d, %.0f s" % (
+            s["name"], os.path.basename(os.path.dirname(s["_compact"] or s["file"])),
+            s.get("stop_reason") or s.get("status"), s["final_stress_pa"] / 1e6,
+            s["n_particles"], s.get("wall_s") or 0))
+    return rows, data, stops
+
+
+def sweep(results):
+    pts = [s for s in runs(results, "paper-m-sweep") + runs(results, "paper")
+           if s["criterion"] in ("q", "fmax") and s.get("ncl_slope") is not None]
+    x = [s["weibull_modulus"] / 6 for s in pts]
+    y = [s["ncl_slope"] for s in pts]
+    fit = None
+    if len(set(x)) >= 2 and len(x) >= 3:
+        n = len(x)
+        mx, my = sum(x) / n, sum(y) / n
+        sxx = sum((a - mx) ** 2 for a in x)
+        b = sum((a - mx) * (c - my) for a, c in zip(x, y)) / sxx
+        a0 = my - b * mx
+        res = sum((c - a0 - b * a) ** 2 for a, c in zip(x, y))
+        se = math.sqrt(res / (n - 2) / sxx) if n > 2 else float("nan")
+        # Student t quantile (97.5 %) for n - 2 degrees of freedom, from a short table.
+        t = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31,
+             9: 2.26, 10: 2.23}.get(n - 2, 2.0)
+        fit = {"slope": b, "intercept": a0, "slope_ci95": [b - t * se, b + t * se], "n": n}
+    return pts, x, y, fit
+
+
+def main(results):
+    rows, data, stops = table(results)
+    with open(os.path.join(results, "table.md"), "w") as f:
+        f.write("# The paper's measures against dembreak's (scripts/paper_study.py)\n\n")
+        f.write("\n".join(rows) + "\n\n## Runs\n\n")
+        f.write("\n".join("- " + s for s in stops) + "\n")
+    pts, x, y, fit = sweep(results)
+    with open(os.path.join(results, "table.json"), "w") as f:
+        json.dump({"criteria": data, "runs": stops}, f, indent=1)
+    with open(os.path.join(results, "m_sweep.json"), "w") as f:
+        json.dump({"points": [{"name": s["name"], "m": s["weibull_modulus"],
+                               "ncl_slope": s["ncl_slope"], "ncl_r2": s.get("ncl_r2")}
+                              for s in pts], "fit": fit}, f, indent=1)
+    print(os.path.join(results, "table.md"))
+    if pts:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(5, 4))
+        for c, mk in (("q", "o"), ("fmax", "s")):
+            sel = [(a, b) for a, b, s in zip(x, y, pts) if s["criterion"] == c]
+            if sel:
+                ax.plot(*zip(*sel), mk, label=c)
+        lim = [0, max(x + y) * 1.1]
+        ax.plot(lim, lim, "k--", lw=1, label="law: slope = m/6")
+        if fit:
+            ax.plot(lim, [fit["intercept"] + fit["slope"] * v for v in lim], "r-", lw=1,
+                    label="fit: %.2f (95 %%: %.2f to %.2f)" % (
+                        fit["slope"], *fit["slope_ci95"]))
+        ax.set_xlabel("m / 6 (the law's NCL slope 1/(2b))")
+        ax.set_ylabel("NCL slope of the run")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(os.path.join(results, "m_sweep.png"), dpi=110)
+        print(os.path.join(results, "m_sweep.png"))
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit(__doc__)
+    main(sys.argv[1])
