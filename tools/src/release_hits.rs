@@ -1,6 +1,6 @@
 //! Counts the breakages that hit a particle whose sibling release is still active (ramp
 //! left, or squeezed beyond its force cap), stage by stage, for one simulation of a campaign.
-//! Usage: cargo run --release --example release_hits -- CAMPAIGN.yaml SIM_NAME MAX_MPA
+//! Usage: cargo run --release -p dembreak-tools --bin release_hits -- CAMPAIGN.yaml SIM_NAME MAX_MPA
 //! Prints one line per stage with breakages and a total. The simulation's own stage loop is
 //! replayed (equilibrium, breakage check, fragments, separation steps), as `run_stage` does.
 use dembreak::campaign::Campaign;
@@ -46,7 +46,7 @@ fn main() {
             for r in &w.release {
                 // A sibling release (the two fragments of one parent) or an inherited one.
                 let sib = r.id_a.abs_diff(r.id_b) == 1
-                    && parent.get(&r.id_a).is_some()
+                    && parent.contains_key(&r.id_a)
                     && parent.get(&r.id_a) == parent.get(&r.id_b);
                 for id in [r.id_a, r.id_b] {
                     let e = rel.entry(id).or_insert((false, r.force_cap, true));
