@@ -621,10 +621,15 @@ fn a_failing_simulation_is_recorded_and_the_others_finish() {
     let _g = serial();
     let dir = tmpdir("fail");
     // Without the release of the fragments' overlap the full Hertz force of the overlap acts
-    // at once and throws fragments through the platen (deterministic for this sample).
+    // at once, and with a step 2.5 times the default it throws a grain wholly through a wall
+    // (deterministic for this sample).
     let text = tiny_campaign(
         "fail",
         "criteria: [q]\nsweep:\n  breakage.release.mode: [ramp, none]\n",
+    )
+    .replace(
+        "    density_scale: 1000\n",
+        "    density_scale: 1000\n    dt_safety: 0.5\n",
     );
     std::fs::write(dir.join("c.yaml"), &text).unwrap();
     let o = run_bin(
