@@ -1,5 +1,5 @@
 # The Weibull modulus sweep of the paper's study: q and Fmax/d^2, m in {2.5, 3.3, 5, 8}, seeds 1
-# and 2, otherwise campaigns/paper.yaml (paper release, quick numerics, 45 MPa, same guards).
+# and 2, otherwise campaigns/paper.yaml (paper release, the same numerics, 45 MPa, same guards).
 # The paper's compression law predicts an NCL slope (d log e / d log sigma_v) of 1/(2b) with
 # b = 3/m, i.e. m/6. m = 3.3 is not run again: its simulations are those of campaigns/paper.yaml
 # (same scene and seeds), which the sweep's analysis reads from results/paper/runs/.
@@ -30,7 +30,7 @@ base:
     fmax_strength: 41.7e6
     reference_diameter: 0.002
     size_effect: volume
-    separation_steps: 200
+    separation_steps: 2000
     release:
       mode: paper
   numerics:

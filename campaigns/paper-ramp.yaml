@@ -29,7 +29,7 @@ base:
     fmax_strength: 41.7e6
     reference_diameter: 0.002
     size_effect: volume
-    separation_steps: 200
+    separation_steps: 2000
     release:
       mode: ramp
   numerics:

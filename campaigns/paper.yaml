@@ -3,9 +3,11 @@
 # stress increments, platen speed capped at 0.1 m/s, Weibull m = 3.3 with 41.7 MPa at 2 mm
 # (volume size effect), the paper's fragment release (`breakage.release.mode: paper`: the full
 # force of the siblings' overlap), all four criteria, seeds 1-3, to the paper's 45 MPa.
-# Numerics: the quick settings that results/speed-vs-error/ found within the seed spread
-# (density scaling x1000, dt_safety 0.2 (the default), equilibrium tolerances 2 %, 200
-# separation steps); no fines scaling. Guards: 30000 particles; a time step below 5e-8 s (the
+# Numerics: density scaling x1000, dt_safety 0.2 (the default) and equilibrium tolerances 2 %,
+# which results/speed-vs-error/ found within the seed spread of a tight reference; 2000
+# separation steps (the reference's), because results/paper-separation/ found the quick
+# setting's 200 steps, under the paper's release, to move e at 15 MPa by 0.026 (1.9 times the
+# seed spread). No fines scaling. Guards: 30000 particles; a time step below 5e-8 s (the
 # paper also stopped "when the time step became uneconomical").
 # Expect many hours per simulation on one core. Run one simulation per core with
 #   bash scripts/paper_queue.sh BINARY campaigns/paper.yaml RUN_DIR SIM...
@@ -34,7 +36,7 @@ base:
     fmax_strength: 41.7e6
     reference_diameter: 0.002
     size_effect: volume
-    separation_steps: 200
+    separation_steps: 2000
     release:
       mode: paper
   numerics:
