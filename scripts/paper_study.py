@@ -127,12 +127,32 @@ def table(results):
             cells += [PAPER[key][c], stats(ours), stats(theirs)]
         rows.append("| %s | %s |" % (key, " | ".join(cells)))
     stops = []
+    total_wall = total_ps = 0.0
     for s in paper + ramp:
-        stops.append("%s (%s): %s at %.2f MPa, N %d, %.0f s" % (
+        ps = particle_steps(s)
+        total_wall += s.get("wall_s") or 0
+        total_ps += ps or 0
+        stops.append("%s (%s): %s at %.2f MPa, N %d, %.0f s, %s particle-steps" % (
             s["name"], os.path.basename(os.path.dirname(s["_compact"] or s["file"])),
             s.get("stop_reason") or s.get("status"), s["final_stress_pa"] / 1e6,
-            s["n_particles"], s.get("wall_s") or 0))
+            s["n_particles"], s.get("wall_s") or 0, "%.3g" % ps if ps else "-"))
+    stops.append("total: %.0f s of wall time (one core each), %.3g particle-steps"
+                 % (total_wall, total_ps))
     return rows, data, stops
+
+
+def particle_steps(s):
+    """Sum over stages of N_stage x the stage's steps (as scripts/speed_vs_error.py counts
+    the cost), from the compact record; None without one."""
+    if not s["_compact"]:
+        return None
+    with open(s["_compact"]) as f:
+        ser = json.load(f)["series"]
+    prev, total = 0, 0.0
+    for n, st in zip(ser["n_particles"], ser["steps"]):
+        total += n * (st - prev)
+        prev = st
+    return total
 
 
 def sweep(results):
