@@ -5,7 +5,7 @@
 
 use dembreak::breakage::{fragment_particles, principal_stresses, sibling_overlap, ParentGrain};
 use dembreak::math::{norm, sub};
-use dembreak::oedometer::config::ReleaseMode;
+use dembreak::oedometer::config::{CapBasis, ReleaseMode};
 use dembreak::oedometer::{SceneConfig, Simulation};
 use dembreak::pipeline::world::SiblingRelease;
 use dembreak::pipeline::World;
@@ -170,6 +170,51 @@ fn most_loaded(
             )
         })
         .collect()
+}
+
+#[test]
+fn a_stress_cap_holds_fragments_at_their_parents_force_per_squared_diameter() {
+    // The most loaded grain of the pressed sample is broken, then (its siblings still
+    // squeezed together) both fragments are broken again. With `cap_basis: force` every cap
+    // is the first parent's largest contact force F_p; with `stress` the siblings' cap is
+    // F_p (d_f/d_p)^2 = 2^(-2/3) F_p, and the cap the grandchildren inherit is scaled once
+    // more, 2^(-4/3) F_p: each generation held at its cap carries the F/d^2 of the first.
+    let base = pressed_to_4_mpa(ReleaseMode::Ramp);
+    let caps = |basis: CapBasis| {
+        let mut sim = base.clone();
+        sim.config.breakage.release.cap_basis = basis;
+        let first = most_loaded(&sim, &[]);
+        let f_p = first[0].2;
+        let next = sim.world.particles.next_id;
+        let n0 = sim.world.release.len();
+        sim.break_particles(&first);
+        let sibling = sim.world.release[n0].force_cap / f_p;
+        sim.servo_steps(20).unwrap();
+        let n1 = sim.world.release.len();
+        let second = most_loaded(&sim, &[next, next + 1]);
+        sim.break_particles(&second);
+        let inherited: Vec<f64> = sim.world.release[n1 + 2..]
+            .iter()
+            .map(|r| r.force_cap / f_p)
+            .collect();
+        // The fragments' own sibling releases are capped by their own largest force.
+        let own: Vec<f64> = (0..2)
+            .map(|k| sim.world.release[n1 + k].force_cap / second[k].2)
+            .collect();
+        (sibling, inherited, own)
+    };
+    let (s_force, i_force, o_force) = caps(CapBasis::Force);
+    let (s_stress, i_stress, o_stress) = caps(CapBasis::Stress);
+    println!("force: sibling {s_force}, inherited {i_force:?}, own {o_force:?}");
+    println!("stress: sibling {s_stress}, inherited {i_stress:?}, own {o_stress:?}");
+    let k = 2f64.powf(-2.0 / 3.0);
+    assert!((s_force - 1.0).abs() < 1e-12);
+    assert!((s_stress - k).abs() < 1e-12);
+    assert!(!i_force.is_empty() && i_force.len() == i_stress.len());
+    assert!(i_force.iter().all(|c| (c - 1.0).abs() < 1e-12));
+    assert!(i_stress.iter().all(|c| (c - k * k).abs() < 1e-12));
+    assert!(o_force.iter().all(|c| (c - 1.0).abs() < 1e-12));
+    assert!(o_stress.iter().all(|c| (c - k).abs() < 1e-12));
 }
 
 #[test]

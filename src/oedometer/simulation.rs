@@ -10,7 +10,7 @@
 //! holds what the stage has accumulated so far, and a checkpoint taken there (see
 //! [`Simulation::run_stage_with`]) continues the stage bit for bit.
 
-use super::config::{ReleaseMode, SceneConfig};
+use super::config::{CapBasis, ReleaseConfig, ReleaseMode, SceneConfig};
 use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
 use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain};
 use crate::breakage::inherit::inherited_overlaps;
@@ -187,11 +187,14 @@ pub struct Checkpoint {
     pub stage: Option<StageProgress>,
 }
 
-/// First bytes of a checkpoint file of the current layout (version 3: stage records with
-/// the net and nominal void ratios and the equilibrium flag, the fines inertia scaling in the
-/// numerics, the paper release mode).
-const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT03";
-/// First bytes of the layout before it (version 2), no longer read.
+/// First bytes of a checkpoint file of the current layout (version 4: the release's
+/// `cap_basis` in the configuration).
+const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT04";
+/// First bytes of the layout before it (version 3: stage records with the net and nominal
+/// void ratios and the equilibrium flag, the fines inertia scaling, the paper release mode),
+/// no longer read.
+const CHECKPOINT_MAGIC_V3: &[u8; 8] = b"DBCKPT03";
+/// First bytes of layout 2, no longer read.
 const CHECKPOINT_MAGIC_V2: &[u8; 8] = b"DBCKPT02";
 
 /// The strength distribution of a scene's criterion (None when breakage is off).
@@ -211,6 +214,16 @@ fn strength_distribution(cfg: &SceneConfig) -> Result<Option<WeibullStrength>, S
 }
 
 /// Cross-section of the cylinder, m2.
+/// Factor on the force cap of a release made at a breakage ([`CapBasis`]): 1 for `force`;
+/// (d_f / d_p)^2 = 2^(-2/3) for `stress`, so that a fragment held at the cap carries the F/d^2
+/// its parent carried (also for an inherited cap, one factor per breakage).
+fn cap_scale(r: &ReleaseConfig) -> f64 {
+    match r.cap_basis {
+        CapBasis::Force => 1.0,
+        CapBasis::Stress => 2f64.powf(-2.0 / 3.0),
+    }
+}
+
 fn area(cfg: &SceneConfig) -> f64 {
     std::f64::consts::PI * 0.25 * cfg.sample.cylinder_diameter.powi(2)
 }
@@ -297,14 +310,16 @@ impl Simulation {
     pub fn load_checkpoint(path: &std::path::Path) -> Result<Self, String> {
         let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC.as_slice()) else {
-            let version = if bytes.starts_with(CHECKPOINT_MAGIC_V2) {
-                "layout 2"
+            let version = if bytes.starts_with(CHECKPOINT_MAGIC_V3) {
+                "layout 3, written by an earlier dembreak (before `breakage.release.cap_basis`)"
+            } else if bytes.starts_with(CHECKPOINT_MAGIC_V2) {
+                "layout 2, written by an earlier dembreak whose void ratio counted sphere \
+                 overlaps twice"
             } else {
                 "an unknown layout (or layout 1, without a header)"
             };
             return Err(format!(
-                "{}: checkpoint of {version}, written by an earlier dembreak whose void ratio \
-                 counted sphere overlaps twice; finish that run with the binary that wrote it, \
+                "{}: checkpoint of {version}; finish that run with the binary that wrote it, \
                  or start it again",
                 path.display()
             ));
@@ -468,7 +483,7 @@ impl Simulation {
                     next_id + 1,
                     sibling_overlap(parent.radius),
                     b.release.steps,
-                    b.release.force_cap_factor * fmax.max(1e-12),
+                    b.release.force_cap_factor * fmax.max(1e-12) * cap_scale(&b.release),
                 ));
             }
             next_id += 2;
@@ -533,9 +548,10 @@ impl Simulation {
                 .map(|&k| (p.position[k], p.radius[k]))
         };
         let steps = self.config.breakage.release.steps;
+        let scale = cap_scale(&self.config.breakage.release);
         inherited_overlaps(&active, &frags, survivor)
             .into_iter()
-            .map(|o| SiblingRelease::new(o.id_a, o.id_b, o.overlap, steps, o.force_cap))
+            .map(|o| SiblingRelease::new(o.id_a, o.id_b, o.overlap, steps, o.force_cap * scale))
             .collect()
     }
 
@@ -743,6 +759,11 @@ mod tests {
         std::fs::write(&path, &old).unwrap();
         let e = Simulation::load_checkpoint(&path).unwrap_err();
         assert!(e.contains("a.ckpt") && e.contains("layout 2"), "{e}");
+        let mut old = CHECKPOINT_MAGIC_V3.to_vec();
+        old.extend_from_slice(&bytes[8..]);
+        std::fs::write(&path, &old).unwrap();
+        let e = Simulation::load_checkpoint(&path).unwrap_err();
+        assert!(e.contains("a.ckpt") && e.contains("layout 3"), "{e}");
         // A truncated file is an error that names it.
         std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
         let e = Simulation::load_checkpoint(&path).unwrap_err();
