@@ -57,13 +57,6 @@ def config_value(text, key, default):
         return v
 
 
-def diametric_factor(criterion):
-    """Characteristic stress over F/d^2 for a sphere d = 1 under a diametric pair F = 1 (eq. 5)."""
-    s1 = 1.0 * 1.0 / (math.pi / 6.0)  # sigma1 = F d / V
-    q = math.sqrt((s1 - 0) ** 2 + 0 + (0 - s1) ** 2) / 3.0
-    return {"q": q, "p": s1 / 3.0, "sigma1": s1, "fmax": 1.0}[criterion]
-
-
 def load(path):
     """The data of one simulation that the figures draw, from its HDF5 file or its compact
     record (a `.run.json` written by scripts/compact.py from this function's result)."""
@@ -89,17 +82,7 @@ def load(path):
             "series": {k: f["series"][k][:] for k in f["series"]},
             "snaps": [],
         }
-        d0 = config_value(cfg, "diameter", 2e-3)
-        n0 = config_value(cfg, "n_particles", 857.0)
-        d_ref = config_value(cfg, "reference_diameter", 2e-3)
-        fmax_strength = config_value(cfg, "fmax_strength", 41.7e6)
-        effect = config_value(cfg, "size_effect", "volume")
-        b = {"volume": 3.0 / sim["m"], "surface": 2.0 / sim["m"]}.get(effect, 0.0)
-        sim["b"] = b
-        sim["d0"], sim["n0"] = d0, n0
-        sim["strength0"] = (
-            diametric_factor(sim["criterion"]) * fmax_strength * (d0 / d_ref) ** (-b)
-        )
+        sim["d0"] = config_value(cfg, "diameter", 2e-3)
         for key in sorted(f["snapshots"]):
             g = f["snapshots"][key]
             cs = g["particles/char_stress"][:]
@@ -205,6 +188,14 @@ def main(src, out=None):
     if not sims:
         sys.exit("no readable simulation files in %s" % src)
     summary = summaries(src, files)
+    for s in sims:
+        # What Rust computed for the run (docs/analysis.md): the initial strength sigma0(d0)
+        # of the criterion, the compression law's slope 1/(2b), the initial particle count.
+        o = summary.get(s["name"], {})
+        s["strength0"] = o.get("initial_strength_pa") or float("nan")
+        law = o.get("ncl_law_slope")
+        s["b"] = 1.0 / (2.0 * law) if law else 0.0
+        s["n0"] = float(o.get("n_particles_initial") or "nan")
 
     # Fig. 1: log e vs log sigma_v with the compression law's slope.
     fig, ax = plt.subplots(figsize=(6, 4.5))
