@@ -212,11 +212,23 @@ pub fn script_path(c: &Campaign, out: &Path) -> PathBuf {
     out.join(format!("{}.sbatch", c.name))
 }
 
+/// What [`write_job`] wrote: the sbatch script, the shared folder, and the simulations in
+/// array-task order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlurmJob {
+    /// The sbatch script, `<out>/<name>.sbatch`.
+    pub script: PathBuf,
+    /// The shared output folder (canonical path).
+    pub out: PathBuf,
+    /// Simulation names; array task K runs entry K.
+    pub tasks: Vec<String>,
+}
+
 /// `dembreak slurm FILE --out DIR [options]`: checks the campaign and the folder (a folder of
 /// another campaign is refused), writes `DIR/campaign.yaml`, `DIR/manifest.json`,
-/// `DIR/slurm-logs/` and the script `DIR/<name>.sbatch`; returns what to print: the script's
-/// path and how to submit, watch and resubmit.
-pub fn cmd_slurm(file: &Path, out: &Path, o: &SlurmOptions) -> Result<String, String> {
+/// `DIR/slurm-logs/` and the script `DIR/<name>.sbatch`, and says what it wrote (the command
+/// line renders how to submit, watch and resubmit).
+pub fn write_job(file: &Path, out: &Path, o: &SlurmOptions) -> Result<SlurmJob, String> {
     o.validate()?;
     let (c, text) = Campaign::load(file).map_err(|e| e.to_string())?;
     check_folder(&c, out, false, false)?;
@@ -234,24 +246,11 @@ pub fn cmd_slurm(file: &Path, out: &Path, o: &SlurmOptions) -> Result<String, St
     crate::io_util::write_atomic_shared(&out.join(MANIFEST), manifest.as_bytes())?;
     let script = script_path(&c, &out);
     crate::io_util::write_atomic_shared(&script, sbatch_script(&c, &out, &exe, o).as_bytes())?;
-    let q = |p: &Path| shell_quote(&p.to_string_lossy());
-    let mut s = format!(
-        "wrote {} ({} array tasks, one per simulation)\n",
-        script.display(),
-        c.simulations.len()
-    );
-    let _ = writeln!(s, "submit:        sbatch {}", q(&script));
-    let _ = writeln!(s, "watch:         squeue --me; dembreak status {}", q(&out));
-    let _ = writeln!(
-        s,
-        "resubmit task: sbatch --array=K {}   (a killed task resumes from its checkpoint)",
-        q(&script)
-    );
-    let _ = writeln!(s, "when done:     dembreak summary {}", q(&out));
-    for (k, sim) in c.simulations.iter().enumerate() {
-        let _ = writeln!(s, "  task {k:<4} {}", sim.name);
-    }
-    Ok(s)
+    Ok(SlurmJob {
+        script,
+        out,
+        tasks: c.simulations.iter().map(|s| s.name.clone()).collect(),
+    })
 }
 
 #[cfg(test)]

@@ -214,7 +214,7 @@ pub fn run(command: Command, command_line: &str) -> Result<Done, Error> {
             log,
             sim.as_deref(),
         )?),
-        Command::Slurm(a) => Done::Text(campaign::slurm::cmd_slurm(
+        Command::Slurm(a) => Done::Text(render::slurm_job(&campaign::slurm::write_job(
             &a.file,
             &a.out,
             &campaign::slurm::SlurmOptions {
@@ -227,8 +227,16 @@ pub fn run(command: Command, command_line: &str) -> Result<Done, Error> {
                 extra: a.sbatch,
                 dembreak: a.dembreak,
             },
-        )?),
-        Command::Export { dir } => Done::Text(crate::io::vtkhdf::cmd_export(&dir)?),
+        )?)),
+        Command::Export { dir } => {
+            let report = crate::io::vtkhdf::export_folder(&dir)?;
+            let text = render::export(&report);
+            if report.failed.is_empty() {
+                Done::Text(text)
+            } else {
+                return Err(format!("{text}{}", report.failed.join("\n")).into());
+            }
+        }
         Command::Resume { dir, threads, log } => Done::Campaign(resume(&dir, threads, log)?),
         Command::Validate { file } => {
             let (c, _) = Campaign::load(&file)?;

@@ -57,3 +57,40 @@ pub fn status(st: &[SimStatus]) -> String {
     ));
     s
 }
+
+/// `dembreak slurm`: the script written and how to submit, watch and resubmit it.
+pub fn slurm_job(job: &crate::campaign::slurm::SlurmJob) -> String {
+    use crate::campaign::slurm::shell_quote;
+    let q = |p: &Path| shell_quote(&p.to_string_lossy());
+    let mut s = format!(
+        "wrote {} ({} array tasks, one per simulation)\n",
+        job.script.display(),
+        job.tasks.len()
+    );
+    s.push_str(&format!("submit:        sbatch {}\n", q(&job.script)));
+    s.push_str(&format!(
+        "watch:         squeue --me; dembreak status {}\n",
+        q(&job.out)
+    ));
+    s.push_str(&format!(
+        "resubmit task: sbatch --array=K {}   (a killed task resumes from its checkpoint)\n",
+        q(&job.script)
+    ));
+    s.push_str(&format!(
+        "when done:     dembreak summary {}\n",
+        q(&job.out)
+    ));
+    for (k, name) in job.tasks.iter().enumerate() {
+        s.push_str(&format!("  task {k:<4} {name}\n"));
+    }
+    s
+}
+
+/// `dembreak export`: one line per ParaView file written.
+pub fn export(report: &crate::io::vtkhdf::ExportReport) -> String {
+    report
+        .written
+        .iter()
+        .map(|(p, n)| format!("wrote {} ({n} time steps)\n", p.display()))
+        .collect()
+}

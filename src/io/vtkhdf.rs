@@ -473,9 +473,20 @@ pub fn export(h5: &Path) -> Result<(PathBuf, usize)> {
     Ok((dest, steps.len()))
 }
 
+/// What [`export_folder`] did: the ParaView files written, with their time-step counts, and
+/// the messages of the simulation files that could not be exported.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExportReport {
+    /// `(path of the .vtkhdf file, number of time steps)`, in file-name order.
+    pub written: Vec<(PathBuf, usize)>,
+    /// One message per simulation file that failed.
+    pub failed: Vec<String>,
+}
+
 /// `dembreak export DIR`: writes the ParaView file of every `*.h5` simulation file of `DIR`
-/// (a campaign folder or a `dembreak sim --out` folder); one line per file.
-pub fn cmd_export(dir: &Path) -> std::result::Result<String, String> {
+/// (a campaign folder or a `dembreak sim --out` folder). A folder without simulation files is
+/// an error; a file that fails is listed in the report and the others are still written.
+pub fn export_folder(dir: &Path) -> std::result::Result<ExportReport, String> {
     let mut files: Vec<PathBuf> = fs::read_dir(dir)
         .map_err(|e| format!("{}: {e}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -485,17 +496,12 @@ pub fn cmd_export(dir: &Path) -> std::result::Result<String, String> {
     if files.is_empty() {
         return Err(format!("{}: no simulation files (*.h5)", dir.display()));
     }
-    let mut out = String::new();
-    let mut failed = Vec::new();
+    let mut report = ExportReport::default();
     for h5 in &files {
         match export(h5) {
-            Ok((p, n)) => out.push_str(&format!("wrote {} ({n} time steps)\n", p.display())),
-            Err(e) => failed.push(e.to_string()),
+            Ok(w) => report.written.push(w),
+            Err(e) => report.failed.push(e.to_string()),
         }
     }
-    if failed.is_empty() {
-        Ok(out)
-    } else {
-        Err(format!("{out}{}", failed.join("\n")))
-    }
+    Ok(report)
 }
