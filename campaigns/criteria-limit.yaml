@@ -13,6 +13,9 @@ base:
   numerics:
     density_scale: 100
   breakage:
+    # Made with the force cap, dembreak's default until 2026-12-18 (results/release-cap).
+    release:
+      cap_basis: force
     min_diameter: 0.1e-3
   stop:
     max_stress: 25.0e6

@@ -8,6 +8,10 @@
 # 15 MPa; the runs of results/criteria started with 60000.
 name: criteria
 base:
+  breakage:
+    # Made with the force cap, dembreak's default until 2026-12-18 (results/release-cap).
+    release:
+      cap_basis: force
   numerics:
     density_scale: 100
   stop:

@@ -16,6 +16,9 @@ base:
     stress_tolerance: 0.02
     unbalanced_force_tolerance: 0.02
   breakage:
+    # Made with the force cap, dembreak's default until 2026-12-18 (results/release-cap).
+    release:
+      cap_basis: force
     separation_steps: 200
   numerics:
     dt_safety: 0.2

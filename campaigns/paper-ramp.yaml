@@ -32,6 +32,7 @@ base:
     separation_steps: 2000
     release:
       mode: ramp
+      cap_basis: stress   # dembreak's default since 2026-12-18 (results/release-cap)
   numerics:
     density_scale: 1000
     dt_safety: 0.2

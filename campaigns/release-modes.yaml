@@ -19,6 +19,9 @@ base:
     stress_tolerance: 0.02
     unbalanced_force_tolerance: 0.02
   breakage:
+    # Made with the force cap, dembreak's default until 2026-12-18 (results/release-cap).
+    release:
+      cap_basis: force
     fmax_strength: 41.7e6
     separation_steps: 200
   numerics:

@@ -14,6 +14,9 @@ base:
     unbalanced_force_tolerance: 0.005
     max_platen_speed: 0.1
   breakage:
+    # Made with the force cap, dembreak's default until 2026-12-18 (results/release-cap).
+    release:
+      cap_basis: force
     separation_steps: 2000
   numerics:
     dt_safety: 0.1

@@ -33,6 +33,7 @@ use crate::campaign::expand::apply_settings;
 use crate::counters::Counters;
 use crate::error::Error;
 use crate::oedometer::snapshot::{series_row, snapshot};
+use crate::oedometer::config::CapBasis;
 use crate::oedometer::{SceneConfig, Simulation};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -61,6 +62,9 @@ pub fn crush_config() -> SceneConfig {
     c.loading.unbalanced_force_tolerance = 0.02;
     c.breakage.criterion = Criterion::P;
     c.breakage.separation_steps = 200;
+    // The workload is fixed across versions: the force cap it was made with (the default
+    // until 2026-12-18), whatever the default is now.
+    c.breakage.release.cap_basis = CapBasis::Force;
     c.numerics.dt_safety = 0.2;
     c.numerics.density_scale = 1000.0;
     c.stop.max_stress = 25.0e6;

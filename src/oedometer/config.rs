@@ -180,13 +180,13 @@ pub enum ReleaseMode {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CapBasis {
-    /// The force: the siblings' contact carries at most `force_cap_factor` x the parent's
+    /// The force (the default before 2026-12-18): the siblings' contact carries at most `force_cap_factor` x the parent's
     /// largest contact force F_p, and fragments of a fragment under a release inherit that
     /// cap unchanged. A fragment held at the cap then carries 2^(2/3) = 1.59 times its
     /// parent's F/d^2 at breakage, against a mean strength only 2^(1/m) times the parent's,
     /// and most such fragments break again (docs/physics.md).
     Force,
-    /// The force per squared diameter: the cap is `force_cap_factor` x F_p (d_f / d_p)^2 =
+    /// The force per squared diameter (the default): the cap is `force_cap_factor` x F_p (d_f / d_p)^2 =
     /// 2^(-2/3) x that of `force`, so a fragment held at it carries its parent's F/d^2; an
     /// inherited cap is scaled by 2^(-2/3) again at each further breakage.
     Stress,
@@ -203,7 +203,9 @@ pub struct ReleaseConfig {
     /// Cap on the sibling force as a multiple of the parent's largest contact force at
     /// breakage. Default 1.0.
     pub force_cap_factor: f64,
-    /// What the cap bounds: `force` or `stress` (F/d^2). Default `force`.
+    /// What the cap bounds: `stress` (F/d^2, the default since 2026-12-18) or `force` (the
+    /// default before; every committed campaign made with it names it).
+    /// `results/release-cap/` measured the two.
     pub cap_basis: CapBasis,
 }
 
@@ -213,7 +215,7 @@ impl Default for ReleaseConfig {
             mode: ReleaseMode::Ramp,
             steps: 1000,
             force_cap_factor: 1.0,
-            cap_basis: CapBasis::Force,
+            cap_basis: CapBasis::Stress,
         }
     }
 }
