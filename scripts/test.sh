@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test command: installs what is missing, checks formatting and lints, runs every test,
-# then the one-node Slurm check (tests/slurm.rs, scripts/slurm-check.sh).
+# then the one-node Slurm check (tests/it/slurm.rs, scripts/slurm-check.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Setup with the system Python first on PATH, as on a stock Debian machine: a fresh clone's
@@ -15,4 +15,4 @@ cargo clippy --all-targets -- -D warnings
 cargo test
 # The Slurm check installs slurm-wlm and munge and starts daemons: run on its own, with its
 # output shown. It says plainly when it cannot run here (and then does not fail).
-cargo test --test slurm -- --ignored --nocapture
+cargo test --test it slurm:: -- --ignored --nocapture

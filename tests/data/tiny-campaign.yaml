@@ -1,4 +1,4 @@
-# A tiny campaign for the Slurm and ParaView checks (scripts/slurm-check.sh, tests/paraview.rs):
+# A tiny campaign for the Slurm and ParaView checks (scripts/slurm-check.sh, tests/it/paraview.rs):
 # four simulations (q and fmax, seeds 1 and 2) of 150 weak grains of 2 mm in a 12 mm cylinder, inertia x1000, 0.5 MPa
 # stages to 1.5 MPa, a snapshot every 1 MPa and at the end; seconds each on one core.
 name: tiny

@@ -2,11 +2,9 @@
 //! cylinder wall and two platens never leave them, with the automatic time step; a NaN is
 //! reported as a [`StepError`] naming the particle.
 //!
-//! Run with `cargo test --release --test core_containment -- --nocapture`.
+//! Run with `cargo test --release --test it core_containment:: -- --nocapture`.
 
-mod common;
-
-use common::*;
+use crate::common::physics::*;
 use dembreak::dynamics::particles::NewParticle;
 use dembreak::geometry::Wall;
 use dembreak::math::*;

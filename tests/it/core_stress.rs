@@ -6,11 +6,9 @@
 //! point in the middle of the overlap, at r - delta/2 from the centre, so the measured sigma1 is
 //! 6 F (d - delta) / (pi d^3): relative difference delta / d, 5e-4 here.)
 //!
-//! Run with `cargo test --release --test core_stress -- --nocapture` to see the numbers.
+//! Run with `cargo test --release --test it core_stress:: -- --nocapture` to see the numbers.
 
-mod common;
-
-use common::*;
+use crate::common::physics::*;
 use dembreak::dynamics::particles::NewParticle;
 use dembreak::geometry::Wall;
 use dembreak::math::*;

@@ -2,7 +2,7 @@
 //! and every sum is taken in a fixed order, so one and two threads give bitwise identical
 //! states.
 //!
-//! Run with `cargo test --release --test core_determinism -- --nocapture`.
+//! Run with `cargo test --release --test it core_determinism:: -- --nocapture`.
 
 use dembreak::{scenes, World};
 use rand::{Rng, SeedableRng};

@@ -2,12 +2,10 @@
 //! sphere on a wall, viscous damping calibrated to a restitution coefficient, and the oblique
 //! impact of a sphere sliding on a frictional wall (Chung & Ooi 2011, tests 1, 2 and 4).
 //!
-//! Run with `cargo test --release --test core_impact -- --nocapture` to see measured vs
+//! Run with `cargo test --release --test it core_impact:: -- --nocapture` to see measured vs
 //! expected values.
 
-mod common;
-
-use common::*;
+use crate::common::physics::*;
 use dembreak::geometry::Wall;
 use dembreak::math::*;
 use dembreak::{IntegrationParameters, Material, World};

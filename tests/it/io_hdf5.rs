@@ -16,24 +16,13 @@ use dembreak::io::{
     Status, NO_PARENT,
 };
 
-mod pyenv;
-
-/// Serialises the tests of this file. HDF5 opens files without `O_CLOEXEC`, so a child
-/// process (python3, the killed writer) spawned while another test has a file open would
-/// inherit its descriptor and with it the HDF5 file lock, making reads of that file fail
-/// until the child exits.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
+// The tests of this module that write files or spawn processes (python, the killed writer)
+// hold the shared lock `serial()`: see `crate::common` for why.
+use crate::common::{python as pyenv, serial};
 
 /// A fresh, empty scratch folder for one test.
 fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dembreak-io-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    crate::common::scratch("io", test)
 }
 
 /// Deterministic pseudo-random numbers in [0, 1) (splitmix64).
@@ -449,7 +438,7 @@ fn sigkill_never_leaves_a_broken_file() {
         let mut child = Command::new(&exe)
             .args([
                 "--exact",
-                "kill_test_writer_process",
+                "io_hdf5::kill_test_writer_process",
                 "--nocapture",
                 "--test-threads=1",
             ])

@@ -148,8 +148,7 @@ fn resumed_run_equals_uninterrupted_run_bitwise() {
     c.breakage.fmax_strength = 6e6;
     let mut a = Simulation::new(c).unwrap();
     run_series(&mut a, 2);
-    let dir = std::env::temp_dir().join(format!("dembreak-resume-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::scratch("oedometer", "resume");
     let ck = dir.join("sim.ckpt");
     a.save_checkpoint(&ck).unwrap();
     let rest_a = run_series(&mut a, 2);
@@ -189,8 +188,7 @@ fn a_stage_resumed_between_its_breakage_rounds_equals_the_uninterrupted_stage() 
     let mut c = small(1.0e6, 10e6);
     c.breakage.fmax_strength = 5e6;
     let mut a = Simulation::new(c).unwrap();
-    let dir = std::env::temp_dir().join(format!("dembreak-midstage-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::scratch("oedometer", "midstage");
     let ck = dir.join("sim.ckpt");
     let mut saved = None;
     let mut seen = None;

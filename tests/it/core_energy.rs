@@ -4,11 +4,9 @@
 //! (translational + rotational kinetic + Hertz elastic, grain–grain and grain–wall) oscillates
 //! by O((omega dt)^2) around its initial value and does not drift.
 //!
-//! Run with `cargo test --release --test core_energy -- --nocapture` to see the numbers.
+//! Run with `cargo test --release --test it core_energy:: -- --nocapture` to see the numbers.
 
-mod common;
-
-use common::*;
+use crate::common::physics::*;
 use dembreak::dynamics::particles::NewParticle;
 use dembreak::geometry::Wall;
 use dembreak::scenes::{packing_dir, read_packing};

@@ -9,13 +9,11 @@ use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-mod pyenv;
-
-mod cli;
-use cli::{bin, text};
+use crate::common::python as pyenv;
+use crate::common::{bin, serial, text};
 
 fn tmpdir(tag: &str) -> PathBuf {
-    cli::tmpdir("paraview", tag)
+    crate::common::scratch("paraview", tag)
 }
 
 /// The tiny campaign (tests/data/tiny-campaign.yaml) cut to its first `n` simulations.
@@ -47,6 +45,7 @@ fn check_with_vtk(h5: &Path) -> (bool, String) {
 
 #[test]
 fn each_finished_simulation_has_a_paraview_file_that_vtk_reads_as_its_snapshots() {
+    let _g = serial();
     let dir = tmpdir("done");
     let f = campaign(&dir, "q");
     let o = bin()
@@ -82,6 +81,7 @@ fn each_finished_simulation_has_a_paraview_file_that_vtk_reads_as_its_snapshots(
 
 #[test]
 fn export_of_a_killed_run_opens_with_every_finished_snapshot() {
+    let _g = serial();
     let dir = tmpdir("killed");
     let f = campaign(&dir, "fmax");
     let mut child = bin()

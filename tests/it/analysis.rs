@@ -17,21 +17,10 @@ use dembreak::io::{
 };
 use dembreak::oedometer::SceneConfig;
 
-mod pyenv;
-
-/// Serialises the tests that write HDF5 files or spawn processes: HDF5 opens files without
-/// `O_CLOEXEC`, so a child spawned while another test writes would hold that file's lock.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn serial() -> std::sync::MutexGuard<'static, ()> {
-    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
+use crate::common::{python as pyenv, serial};
 
 fn scratch(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dembreak-analysis-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    crate::common::scratch("analysis", test)
 }
 
 /// The oedometer's stages: 125 kPa steps up to `n` * 125 kPa, Pa.

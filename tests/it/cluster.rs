@@ -2,18 +2,18 @@
 //! `dembreak run FILE --out DIR --sim K` runs one simulation beside others, a simulation that
 //! another process holds is skipped, and the results equal a whole-campaign run bit for bit;
 //! `dembreak slurm` writes one array task per simulation with the Slurm options passed
-//! through, and refuses bad options naming them. (The run on a real Slurm: tests/slurm.rs.)
+//! through, and refuses bad options naming them. (The run on a real Slurm: the
+//! `slurm` module.)
 
 use dembreak::io::{self, SeriesRow};
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-mod cli;
-use cli::{bin, text};
+use crate::common::{bin, serial, text};
 
 fn tmpdir(tag: &str) -> PathBuf {
-    cli::tmpdir("cluster", tag)
+    crate::common::scratch("cluster", tag)
 }
 
 /// The tiny campaign with seed 1 only: q-m3.3-s1 (fast) and fmax-m3.3-s1 (slower).
@@ -61,6 +61,7 @@ fn same_results(a: &Path, b: &Path, name: &str) {
 
 #[test]
 fn simulations_run_by_separate_processes_into_one_folder_equal_a_whole_run() {
+    let _g = serial();
     let dir = tmpdir("share");
     let f = campaign(&dir);
     let f = f.to_str().unwrap();
@@ -164,6 +165,7 @@ fn simulations_run_by_separate_processes_into_one_folder_equal_a_whole_run() {
 
 #[test]
 fn a_bad_simulation_selector_is_refused_with_the_campaign_s_range() {
+    let _g = serial();
     let dir = tmpdir("sel");
     let f = campaign(&dir);
     let o = bin()
@@ -183,6 +185,7 @@ fn a_bad_simulation_selector_is_refused_with_the_campaign_s_range() {
 
 #[test]
 fn the_slurm_script_has_one_array_task_per_simulation_and_the_options_given() {
+    let _g = serial();
     let dir = tmpdir("sbatch");
     let f = campaign(&dir);
     let f = f.to_str().unwrap();

@@ -4,9 +4,7 @@
 //! for bit from its state, and a loaded packing with fines comes to the same quasi-static
 //! equilibrium as without the scaling.
 
-mod common;
-
-use common::{silica, sphere_mass};
+use crate::common::physics::{silica, sphere_mass};
 use dembreak::dynamics::particles::NewParticle;
 use dembreak::dynamics::IntegrationParameters;
 use dembreak::geometry::Wall;

@@ -3,7 +3,7 @@
 //! escapes at the stage level, and 10^6 steps under constant load.
 //!
 //! Material: the paper's silica (G = 28 GPa, nu = 0.25, rho = 2650 kg/m3, friction 0.5).
-//! Run with `cargo test --test hard_cases -- --nocapture` to see the measured values.
+//! Run with `cargo test --test it hard_cases:: -- --nocapture` to see the measured values.
 
 use dembreak::breakage::sibling_overlap;
 use dembreak::dynamics::particles::NewParticle;

@@ -3,9 +3,11 @@
 //! physics (wall forces, average stress), failures that stop one simulation only, and resume
 //! after SIGKILL reproducing an uninterrupted run bit for bit.
 //!
-//! The binary is run as a child process. Tests that run it take a global lock: they are
-//! serialised, because HDF5 opens files without close-on-exec and the test process itself
-//! reads HDF5 files between the runs (and the machine has few cores).
+//! The binary is run as a child process. Tests that run it take the shared lock
+//! (`crate::common::serial`): they are serialised, with each other and with the other
+//! modules' tests that write HDF5 files or spawn processes, because HDF5 opens files without
+//! close-on-exec and the test process itself reads HDF5 files between the runs (and the
+//! machine has few cores).
 
 use dembreak::breakage::Criterion;
 use dembreak::campaign::{Campaign, CampaignSpec};
@@ -13,37 +15,12 @@ use dembreak::io::{self, wall_index_of, SeriesRow, Snapshot};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
-mod pyenv;
-
-static SERIAL: Mutex<()> = Mutex::new(());
-
-fn serial() -> MutexGuard<'static, ()> {
-    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_dembreak"));
-    c.env("HDF5_USE_FILE_LOCKING", "FALSE");
-    c
-}
-
-fn run_bin(args: &[&str], cwd: &Path) -> Output {
-    bin()
-        .args(args)
-        .current_dir(cwd)
-        .stdin(Stdio::null())
-        .output()
-        .expect("dembreak runs")
-}
+use crate::common::{bin, python as pyenv, run_bin, serial};
 
 fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dembreak-campaign-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::common::scratch("campaign", tag)
 }
 
 /// A tiny scene: 150 grains of 2 mm in a 12 mm cylinder, inertia x1000, 0.5 MPa stages to

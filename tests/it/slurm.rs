@@ -4,14 +4,17 @@
 //! one array task mid-run with scancel, resubmits it and checks again.
 //!
 //! Ignored by a plain `cargo test` (it installs packages and starts daemons as root);
-//! `scripts/test.sh` runs it with `cargo test --test slurm -- --ignored --nocapture`. Where
+//! `scripts/test.sh` runs it with `cargo test --test it slurm:: -- --ignored --nocapture`. Where
 //! the daemons cannot start (not root, no apt), it says so plainly and passes.
 
 use std::process::Command;
 
+use crate::common::serial;
+
 #[test]
 #[ignore = "starts Slurm daemons; run by scripts/test.sh"]
 fn a_campaign_as_a_slurm_job_array_equals_the_local_run_also_with_a_task_killed_and_resubmitted() {
+    let _g = serial();
     let root = env!("CARGO_MANIFEST_DIR");
     let t0 = std::time::Instant::now();
     let o = Command::new("bash")
