@@ -23,24 +23,19 @@ the file (relative 1e-9); exits 1 if it does not.
 
 import argparse
 import math
-import re
 import sys
 
 import h5py
 import numpy as np
 
+from dembreak_py import config_value
+
 # Diametric-compression factors: a sphere between two opposite forces F has these
-# characteristic stresses times F / d^2 (docs/physics.md).
+# characteristic stresses times F / d^2 (docs/physics.md). They are Rust's
+# `Criterion::diametric_factor` (src/breakage/criteria.rs), which the files do not record
+# (yet): a change there must be made here too.
 FACTOR = {"q": math.sqrt(2.0) / 3.0 * 6.0 / math.pi, "p": 2.0 / math.pi, "sigma1": 6.0 / math.pi, "fmax": 1.0}
 ORDER = ["q", "p", "sigma1", "fmax"]
-
-
-def config_value(yaml_text, key):
-    """The scalar after `key:` in the run's configuration (first occurrence)."""
-    match = re.search(r"^\s*" + re.escape(key) + r":\s*(\S+)\s*$", yaml_text, re.MULTILINE)
-    if not match:
-        sys.exit(f"configuration has no {key!r}")
-    return match.group(1)
 
 
 def stress_tensors(s):

@@ -25,13 +25,10 @@ The fractal dimension, its straight range and its line are those of `dembreak su
 else from the dembreak binary ($DEMBREAK_BIN, target/release/dembreak, or `dembreak` on PATH).
 """
 
-import glob
 import json
 import math
 import os
 import re
-import shutil
-import subprocess
 import sys
 
 import matplotlib
@@ -42,19 +39,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import FuncFormatter  # noqa: E402
 
+from dembreak_py import by_name, config_value, read_summary_json, run_files, summary  # noqa: E402
+
 DPI = 110
-
-
-def config_value(text, key, default):
-    """A scalar `key: value` of the configuration YAML (keys used here are unique)."""
-    m = re.search(r"^\s*%s:\s*(\S+)\s*$" % re.escape(key), text, re.M)
-    if not m:
-        return default
-    v = m.group(1).strip("'\"")
-    try:
-        return float(v)
-    except ValueError:
-        return v
 
 
 def load(path):
@@ -103,22 +90,9 @@ def summaries(out, files):
     if not any(f.endswith(".h5") for f in files):
         items = []
         for f in files:
-            with open(f[: -len(".run.json")] + ".json") as g:
-                o = json.load(g)
-            items.extend(o if isinstance(o, list) else [o])
-        return {o["name"]: o for o in items if not o.get("group")}
-    cached = os.path.join(out, "summary.json")
-    if os.path.exists(cached) and all(os.path.getmtime(cached) >= os.path.getmtime(f) for f in files):
-        with open(cached) as f:
-            items = json.load(f)
-    else:
-        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-        exe = os.environ.get("DEMBREAK_BIN") or os.path.join(root, "target", "release", "dembreak")
-        if not os.path.exists(exe):
-            exe = shutil.which("dembreak") or sys.exit("no dembreak binary: build it or set DEMBREAK_BIN")
-        items = json.loads(subprocess.run([exe, "summary", out, "--json"], check=True,
-                                          capture_output=True, text=True).stdout)
-    return {o["name"]: o for o in items if not o.get("group")}
+            items.extend(read_summary_json(f[: -len(".run.json")] + ".json"))
+        return by_name(items)
+    return by_name(summary(out, files))
 
 
 def fractal_line(fit):
@@ -164,15 +138,6 @@ def save(fig, out, name):
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
     print(path)
-
-
-def run_files(src):
-    """DIR/*.h5, and DIR/*.run.json of the simulations without an HDF5 file."""
-    h5 = sorted(glob.glob(os.path.join(src, "*.h5")))
-    have = {os.path.basename(f)[: -len(".h5")] for f in h5}
-    compact = [f for f in sorted(glob.glob(os.path.join(src, "*.run.json")))
-               if os.path.basename(f)[: -len(".run.json")] not in have]
-    return h5 + compact
 
 
 def main(src, out=None):

@@ -22,6 +22,8 @@ import math
 import os
 import sys
 
+from dembreak_py import mean_sd, read_summary_json
+
 CRITERIA = ["q", "fmax", "sigma1", "p"]
 # The paper's reported values (docs: ../shared/reference/physics.md, section 3), as text.
 PAPER = {
@@ -45,9 +47,7 @@ def runs(results, campaign):
     for f in sorted(glob.glob(os.path.join(results, "runs", campaign, "*.json"))):
         if f.endswith(".run.json"):
             continue
-        with open(f) as g:
-            o = json.load(g)
-        for s in o if isinstance(o, list) else [o]:
+        for s in read_summary_json(f):
             if s.get("group"):
                 continue
             compact = f[: -len(".json")] + ".run.json"
@@ -100,13 +100,12 @@ def stats(vals):
     text = [v for v in vals if isinstance(v, str)]
     if text:
         return "; ".join(text)
-    if not nums:
+    m, sd, n = mean_sd(nums)
+    if not n:
         return "-"
-    m = sum(nums) / len(nums)
-    if len(nums) == 1:
+    if n == 1:
         return "%.4g (n 1)" % m
-    sd = math.sqrt(sum((v - m) ** 2 for v in nums) / (len(nums) - 1))
-    return "%.4g +- %.2g (n %d)" % (m, sd, len(nums))
+    return "%.4g +- %.2g (n %d)" % (m, sd, n)
 
 
 def table(results):

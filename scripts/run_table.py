@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """One row per simulation of a campaign folder: where breakage started and where the run is.
 
-Usage: python3 scripts/run_table.py DIR   (markdown on stdout)
+Usage: scripts/python scripts/run_table.py DIR   (markdown on stdout)
 
 Columns: status and stop reason (DIR/<name>.h5 root attributes), stress of the first stage
 with a breakage (MPa), the last stage's vertical stress (MPa), voids ratio, particle count,
@@ -10,25 +10,20 @@ automatic time step is proportional to it) and the wall-clock seconds the record
 took (series `wall_s`: the time of the computation the state comes from; work redone after an
 interruption is not counted twice).
 """
-import glob
 import os
 import sys
 
 import h5py
 import numpy as np
 
-
-def attr(f, k, default="-"):
-    v = f.attrs.get(k, default)
-    return v.decode() if isinstance(v, bytes) else v
-
+from dembreak_py import attr, h5_files
 
 def main():
     d = sys.argv[1]
     print("| simulation | status | stop | first breakage (MPa) | final sigma_v (MPa) | final e | "
           "N | breakages | stages | d_min at last snapshot (mm) | wall (s) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    for path in sorted(glob.glob(os.path.join(d, "*.h5"))):
+    for path in h5_files(d):
         with h5py.File(path, "r") as f:
             s = f["series"]
             sig = np.asarray(s["sigma_v"][...])

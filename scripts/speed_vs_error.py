@@ -62,6 +62,8 @@ import sys
 import h5py
 import numpy as np
 
+from dembreak_py import finite, mean_sd
+
 
 def series(path):
     with h5py.File(path, "r") as f:
@@ -105,7 +107,9 @@ def snapshot_psd(path, drop_last=False):
 
 def psd_fractal(d, n):
     """D of N(>= d) ~ d^-D, least squares in log-log over the classes with >= 10 grains
-    (at least 3), as `dembreak summary` fits it; NaN otherwise."""
+    (at least 3); NaN otherwise. (Not the rule of `dembreak summary`, which fits the counts
+    per class over their straight range, docs/analysis.md: kept so that the committed
+    results/speed-vs-error stay reproducible.)"""
     order = np.argsort(-d)
     d, n = d[order], n[order]
     cum = np.cumsum(n)
@@ -179,12 +183,11 @@ def absdiff(a, b):
 
 
 def fmean(xs):
-    xs = [x for x in xs if x is not None and math.isfinite(x)]
-    return sum(xs) / len(xs) if xs else float("nan")
+    return mean_sd(xs)[0]
 
 
 def spread(xs, absolute=False):
-    xs = [x for x in xs if x is not None and math.isfinite(x)]
+    xs = finite(xs)
     if len(xs) < 2:
         return float("nan")
     m = sum(xs) / len(xs)
@@ -204,15 +207,6 @@ def e_on_grid(ser, grid):
         inside = (grid >= sv[0]) & (grid <= sv[-1])
         out[inside] = np.interp(np.log(grid[inside]), np.log(sv), ev)
     return out
-
-
-def mean_sd(xs):
-    xs = [x for x in xs if x is not None and math.isfinite(x)]
-    if not xs:
-        return float("nan"), float("nan"), 0
-    m = sum(xs) / len(xs)
-    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1)) if len(xs) > 1 else float("nan")
-    return m, sd, len(xs)
 
 
 def delta(var, ref, absolute=False):

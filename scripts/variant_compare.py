@@ -11,24 +11,23 @@ it), the largest number of breakages in one stage (/series n_broken differences)
 stress, the yield stress and the fractal dimension of `dembreak summary`. Markdown on stdout;
 values are mean +- sample standard deviation (n = seeds that have the value).
 """
-import glob
-import json
 import os
 import re
-import statistics
 import sys
 
 import h5py
 import numpy as np
 
+from dembreak_py import attr, by_name, h5_files, mean_sd, read_summary_json
+
 
 def ms(values, fmt):
-    v = [x for x in values if x is not None]
-    if not v:
+    m, sd, n = mean_sd(values)
+    if not n:
         return "-"
-    if len(v) == 1:
-        return (fmt % v[0]) + " (n 1)"
-    return (fmt % statistics.mean(v)) + " +- " + (fmt % statistics.stdev(v)) + " (n %d)" % len(v)
+    if n == 1:
+        return (fmt % m) + " (n 1)"
+    return (fmt % m) + " +- " + (fmt % sd) + " (n %d)" % n
 
 
 def main(argv):
@@ -41,9 +40,9 @@ def main(argv):
     summ = {}
     path = os.path.join(d, "summary.json")
     if os.path.exists(path):
-        summ = {o["name"]: o for o in json.load(open(path)) if not o.get("group")}
+        summ = by_name(read_summary_json(path))
     rows = {}
-    for f in sorted(glob.glob(os.path.join(d, "*.h5"))):
+    for f in h5_files(d):
         name = os.path.basename(f)[:-3]
         m = re.match(r"(.+)-m([0-9.]+)-s(\d+)-(.+)$", name)
         if not m or m.group(4) not in (va, vb):
@@ -54,7 +53,7 @@ def main(argv):
             e = s["void_ratio"][:]
             n = s["n_particles"][:]
             nb = np.diff(np.concatenate([[0], s["n_broken"][:]]))
-        r = {"status": str(h5py.File(f, "r").attrs["stop_reason"])}
+            r = {"status": str(attr(h, "stop_reason"))}
         for x in at:
             k = int(np.argmin(np.abs(sig - x))) if len(sig) else None
             ok = k is not None and abs(sig[k] - x) <= 0.2

@@ -1,0 +1,106 @@
+"""What the scripts share: finding a campaign folder's files, reading what dembreak computed
+(root attributes, `dembreak summary DIR --json`), one reader of the resolved configuration,
+and mean +- sample standard deviation.
+
+Imported by the scripts of this folder (`from dembreak_py import ...`; a script run as
+`scripts/python scripts/NAME.py` finds it beside itself). Only the standard library here.
+"""
+
+import glob
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def h5_files(folder):
+    """FOLDER/*.h5, sorted: the simulations of a campaign folder (one file each)."""
+    return sorted(glob.glob(os.path.join(folder, "*.h5")))
+
+
+def run_files(folder):
+    """FOLDER/*.h5, and FOLDER/*.run.json (scripts/compact.py) of the simulations without
+    an HDF5 file."""
+    h5 = h5_files(folder)
+    have = {os.path.basename(f)[: -len(".h5")] for f in h5}
+    compact = [f for f in sorted(glob.glob(os.path.join(folder, "*.run.json")))
+               if os.path.basename(f)[: -len(".run.json")] not in have]
+    return h5 + compact
+
+
+def attr(f, key, default="-"):
+    """Root attribute `key` of an open h5py file, text decoded, `default` when absent."""
+    v = f.attrs.get(key, default)
+    return v.decode() if isinstance(v, bytes) else v
+
+
+_REQUIRED = object()
+
+
+def config_value(text, key, default=_REQUIRED):
+    """The scalar `key: value` of a run's resolved configuration (root attribute
+    `config_yaml`), first occurrence: a float when it reads as one, else the text without
+    quotes. A missing key gives `default`, or exits naming the key when none is given.
+    (The configuration's keys read by the scripts are unique in it.)"""
+    m = re.search(r"^\s*" + re.escape(key) + r":\s*(\S+)\s*$", text, re.MULTILINE)
+    if not m:
+        if default is _REQUIRED:
+            sys.exit(f"configuration has no {key!r}")
+        return default
+    v = m.group(1).strip("'\"")
+    try:
+        return float(v)
+    except ValueError:
+        return v
+
+
+def dembreak_bin():
+    """The dembreak binary: $DEMBREAK_BIN, else target/release/dembreak, else on PATH."""
+    exe = os.environ.get("DEMBREAK_BIN") or os.path.join(ROOT, "target", "release", "dembreak")
+    if not os.path.exists(exe):
+        exe = shutil.which("dembreak") or sys.exit("no dembreak binary: build it or set DEMBREAK_BIN")
+    return exe
+
+
+def by_name(items):
+    """{name: object} of the per-simulation objects of a summary list (groups left out)."""
+    return {o["name"]: o for o in items if not o.get("group")}
+
+
+def read_summary_json(path):
+    """The objects of a saved `dembreak summary --json` (a list, or one object), as a list."""
+    with open(path) as f:
+        o = json.load(f)
+    return o if isinstance(o, list) else [o]
+
+
+def summary(folder, files=None):
+    """The objects of `dembreak summary FOLDER --json`: FOLDER/summary.json when it is newer
+    than every file of `files` (default: the folder's HDF5 files), else the command's output."""
+    files = h5_files(folder) if files is None else files
+    cached = os.path.join(folder, "summary.json")
+    if os.path.exists(cached) and all(os.path.getmtime(cached) >= os.path.getmtime(f) for f in files):
+        return read_summary_json(cached)
+    return json.loads(subprocess.run([dembreak_bin(), "summary", folder, "--json"], check=True,
+                                     capture_output=True, text=True).stdout)
+
+
+def finite(xs):
+    """The values of xs that are finite numbers (None and NaN left out)."""
+    return [x for x in xs if x is not None and math.isfinite(x)]
+
+
+def mean_sd(xs):
+    """(mean, sample standard deviation, n) of the finite values of xs; the sd is NaN for
+    fewer than two values, the mean NaN for none."""
+    xs = finite(xs)
+    if not xs:
+        return float("nan"), float("nan"), 0
+    m = sum(xs) / len(xs)
+    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1)) if len(xs) > 1 else float("nan")
+    return m, sd, len(xs)
