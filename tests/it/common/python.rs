@@ -4,6 +4,7 @@
 //! fails the test; elsewhere the check is skipped with a notice.
 #![allow(dead_code)]
 
+use std::io::Write;
 use std::process::Command;
 
 /// A command running the project's Python (`scripts/python ARGS...`).
@@ -12,7 +13,9 @@ pub fn python() -> Command {
 }
 
 /// Whether the project's Python imports `modules` (e.g. `"h5py, numpy"`). When it does not:
-/// panics under CI, prints a notice and returns false elsewhere.
+/// panics under CI, and elsewhere writes a notice and returns false. The notice goes straight
+/// to the process's standard error, past the test harness's capture, so that `cargo test`
+/// shows the skipped check even when the test passes.
 pub fn available(modules: &str) -> bool {
     let ok = python()
         .args(["-c", &format!("import {modules}")])
@@ -26,7 +29,7 @@ pub fn available(modules: &str) -> bool {
         if std::env::var("CI").is_ok_and(|v| v == "true") {
             panic!("{msg} (required under CI)");
         }
-        println!("NOTICE: {msg}; skipping this check");
+        let _ = writeln!(std::io::stderr(), "NOTICE: {msg}; skipping this check");
     }
     ok
 }
