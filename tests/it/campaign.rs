@@ -287,6 +287,7 @@ fn bad_campaigns_are_rejected_before_anything_is_written() {
 /// edit that breaks one is caught here and not hours into a run.
 #[test]
 fn every_shipped_campaign_validates() {
+    let _g = serial();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
