@@ -79,7 +79,7 @@ def main():
     if isinstance(cfg, bytes):
         cfg = cfg.decode()
     own = str(f.attrs["criterion"])
-    m = float(config_value(cfg, "weibull_modulus"))
+    m = float(f.attrs["weibull_modulus"])  # root attribute (docs/hdf5-layout.md)
     s_ref = float(config_value(cfg, "fmax_strength"))
     d_ref = float(config_value(cfg, "reference_diameter"))
     exponent = -3.0 / m if config_value(cfg, "size_effect") == "volume" else -2.0 / m
