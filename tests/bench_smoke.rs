@@ -151,7 +151,7 @@ fn poly_scene_lists_every_pair_within_the_skin() {
         }
     }
     // Pairs within 1e-12 relative of the cut-off may fall either way (sqrt vs squared test).
-    let listed: std::collections::BTreeSet<u64> = w.pairs.keys.iter().copied().collect();
+    let listed: std::collections::BTreeSet<u64> = w.pairs.keys.iter().map(|k| k.bits()).collect();
     let missing = brute.iter().filter(|k| !listed.contains(k)).count();
     assert_eq!(missing, 0, "{missing} pairs within the skin not listed");
     assert!(

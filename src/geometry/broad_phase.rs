@@ -13,6 +13,7 @@
 //! particles), and the cells of one grid row are contiguous, so a search visits one
 //! contiguous run of particle slots per row.
 
+use super::pairs::PairKey;
 use crate::math::Vec3;
 use rayon::prelude::*;
 
@@ -49,7 +50,7 @@ pub struct HierarchicalGrid {
     level_of: Vec<u8>,
     cell_of: Vec<u32>,
     origin: Vec3,
-    chunk_keys: Vec<Vec<u64>>,
+    chunk_keys: Vec<Vec<PairKey>>,
 }
 
 impl HierarchicalGrid {
@@ -58,9 +59,9 @@ impl HierarchicalGrid {
         self.levels.len()
     }
 
-    /// Lists every pair (i < j) with |x_i - x_j| < r_i + r_j + skin into `keys` as
-    /// `(i << 32) | j`, sorted ascending.
-    pub fn build(&mut self, pos: &[Vec3], radius: &[f64], skin: f64, keys: &mut Vec<u64>) {
+    /// Lists every pair (i < j) with |x_i - x_j| < r_i + r_j + skin into `keys`, sorted
+    /// ascending.
+    pub fn build(&mut self, pos: &[Vec3], radius: &[f64], skin: f64, keys: &mut Vec<PairKey>) {
         keys.clear();
         let n = pos.len();
         if n < 2 {
@@ -204,7 +205,7 @@ fn search_one(
     levels: &[Level],
     level_of: &[u8],
     origin: Vec3,
-    out: &mut Vec<u64>,
+    out: &mut Vec<PairKey>,
 ) {
     let xi = pos[i];
     let ri = radius[i];
@@ -246,8 +247,7 @@ fn search_one(
                     let d = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
                     let cut = ri + radius[j] + skin;
                     if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < cut * cut {
-                        let (p, q) = if i < j { (i, j) } else { (j, i) };
-                        out.push(((p as u64) << 32) | q as u64);
+                        out.push(PairKey::ordered(i, j));
                     }
                 }
             }
@@ -260,13 +260,13 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    fn brute(pos: &[Vec3], radius: &[f64], skin: f64) -> Vec<u64> {
+    fn brute(pos: &[Vec3], radius: &[f64], skin: f64) -> Vec<PairKey> {
         let mut v = Vec::new();
         for i in 0..pos.len() {
             for j in i + 1..pos.len() {
                 let d = crate::math::norm(crate::math::sub(pos[i], pos[j]));
                 if d < radius[i] + radius[j] + skin {
-                    v.push(((i as u64) << 32) | j as u64);
+                    v.push(PairKey::new(i, j));
                 }
             }
         }

@@ -14,5 +14,5 @@ pub mod volume;
 pub mod walls;
 
 pub use broad_phase::HierarchicalGrid;
-pub use pairs::PairList;
+pub use pairs::{PairKey, PairList};
 pub use walls::{Wall, WallShape};

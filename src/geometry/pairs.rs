@@ -2,6 +2,62 @@
 //! incidence lists used to gather pair forces deterministically.
 
 use crate::math::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// The packed key of a listed pair of particle slots (i, j), i < j: `(i << 32) | j`.
+///
+/// Invariant: keys order like (i, j) lexicographically, so a list sorted by key is sorted
+/// by first slot, then second slot (the force pass's summation order rests on it). Slots
+/// are below 2^32. Serialized as the bare `u64` (checkpoints hold the packed value).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+)]
+#[serde(transparent)]
+#[repr(transparent)]
+pub struct PairKey(u64);
+
+impl PairKey {
+    /// The key of slots `i` < `j` (both below 2^32; checked in debug builds).
+    #[inline(always)]
+    pub fn new(i: usize, j: usize) -> Self {
+        debug_assert!(i < j && j <= u32::MAX as usize, "pair ({i}, {j})");
+        Self(((i as u64) << 32) | j as u64)
+    }
+
+    /// The key of slots `a` and `b` in either order (`a` != `b`).
+    #[inline(always)]
+    pub fn ordered(a: usize, b: usize) -> Self {
+        if a < b {
+            Self::new(a, b)
+        } else {
+            Self::new(b, a)
+        }
+    }
+
+    /// First (lower) slot.
+    #[inline(always)]
+    pub fn i(self) -> usize {
+        (self.0 >> 32) as usize
+    }
+
+    /// Second (higher) slot.
+    #[inline(always)]
+    pub fn j(self) -> usize {
+        (self.0 & 0xffff_ffff) as usize
+    }
+
+    /// The packed value `(i << 32) | j`.
+    #[inline(always)]
+    pub fn bits(self) -> u64 {
+        self.0
+    }
+
+    /// The key of a packed value `(i << 32) | j` (as stored in checkpoints).
+    #[inline(always)]
+    pub fn from_bits(bits: u64) -> Self {
+        Self(bits)
+    }
+}
 
 /// Result of the force evaluation of one listed pair (all zero when the spheres do not touch).
 ///
@@ -39,8 +95,8 @@ impl PairForce {
 /// The listed pairs, sorted by (i, j) with i < j, in the current particle slots.
 #[derive(Clone, Debug, Default)]
 pub struct PairList {
-    /// Sorted keys `(i << 32) | j`.
-    pub keys: Vec<u64>,
+    /// Sorted pair keys (i, j), i < j.
+    pub keys: Vec<PairKey>,
     /// Accumulated tangential displacement of j relative to i at the contact, m; zero for
     /// pairs not in contact. Empty when the scene has no friction.
     pub shear: Vec<Vec3>,
@@ -50,7 +106,7 @@ pub struct PairList {
     pub incidence_start: Vec<u32>,
     /// 2 × pair index + (1 if p is the pair's j): in ascending pair order for each particle.
     pub incidence: Vec<u32>,
-    scratch_keys: Vec<u64>,
+    scratch_keys: Vec<PairKey>,
     scratch_shear: Vec<Vec3>,
 }
 
@@ -68,13 +124,13 @@ impl PairList {
     /// First slot of pair `k`.
     #[inline(always)]
     pub fn i(&self, k: usize) -> usize {
-        (self.keys[k] >> 32) as usize
+        self.keys[k].i()
     }
 
     /// Second slot of pair `k`.
     #[inline(always)]
     pub fn j(&self, k: usize) -> usize {
-        (self.keys[k] & 0xffff_ffff) as usize
+        self.keys[k].j()
     }
 
     /// Number of pairs in contact in the last force evaluation.
@@ -84,7 +140,7 @@ impl PairList {
 
     /// Replaces the list by `new_keys` (sorted), carrying the shear history of pairs present in
     /// both lists when `keep_shear` (a linear merge: both lists are sorted in the same slots).
-    pub fn replace(&mut self, new_keys: &mut Vec<u64>, n_particles: usize, keep_shear: bool) {
+    pub fn replace(&mut self, new_keys: &mut Vec<PairKey>, n_particles: usize, keep_shear: bool) {
         std::mem::swap(&mut self.scratch_keys, &mut self.keys);
         std::mem::swap(&mut self.keys, new_keys);
         if keep_shear {
@@ -119,8 +175,8 @@ impl PairList {
         self.incidence_start.clear();
         self.incidence_start.resize(n + 1, 0);
         for &k in &self.keys {
-            self.incidence_start[(k >> 32) as usize + 1] += 1;
-            self.incidence_start[(k & 0xffff_ffff) as usize + 1] += 1;
+            self.incidence_start[k.i() + 1] += 1;
+            self.incidence_start[k.j() + 1] += 1;
         }
         for p in 1..=n {
             self.incidence_start[p] += self.incidence_start[p - 1];
@@ -129,8 +185,7 @@ impl PairList {
         self.incidence.resize(2 * self.keys.len(), 0);
         let mut fill = self.incidence_start[..n].to_vec();
         for (idx, &k) in self.keys.iter().enumerate() {
-            let i = (k >> 32) as usize;
-            let j = (k & 0xffff_ffff) as usize;
+            let (i, j) = (k.i(), k.j());
             self.incidence[fill[i] as usize] = 2 * idx as u32;
             fill[i] += 1;
             self.incidence[fill[j] as usize] = 2 * idx as u32 + 1;
@@ -143,10 +198,10 @@ impl PairList {
     /// incidence lists and outputs are invalid until the next [`PairList::replace`].
     pub fn remap(&mut self, map: &[u32]) {
         let has_shear = !self.shear.is_empty();
-        let mut entries: Vec<(u64, Vec3)> = Vec::with_capacity(self.keys.len());
+        let mut entries: Vec<(PairKey, Vec3)> = Vec::with_capacity(self.keys.len());
         for (idx, &k) in self.keys.iter().enumerate() {
-            let a = map[(k >> 32) as usize];
-            let b = map[(k & 0xffff_ffff) as usize];
+            let a = map[k.i()];
+            let b = map[k.j()];
             if a == u32::MAX || b == u32::MAX {
                 continue;
             }
@@ -158,7 +213,7 @@ impl PairList {
             } else {
                 (b, a, crate::math::scale(s, -1.0))
             };
-            entries.push((((p as u64) << 32) | q as u64, s));
+            entries.push((PairKey::new(p as usize, q as usize), s));
         }
         entries.sort_unstable_by_key(|e| e.0);
         self.keys = entries.iter().map(|e| e.0).collect();

@@ -24,19 +24,161 @@
 //! (wall by wall, testing only the particles listed near the wall at the last neighbour-list
 //! rebuild), gravity, local damping and the second half kick. Wall loads are summed per chunk,
 //! then over chunks in chunk order.
+//!
+//! **State and workspace.** Like a stage of rapier's pipeline, the pass is a struct that owns
+//! its workspace ([`ForcePass`]: the packed particles, the pair-force accumulators, the
+//! per-pair constants, the parallel split, the near-wall candidate lists, the per-chunk wall
+//! loads and problem flags, the released pairs of this step) and is handed the state sets it
+//! works on ([`PassState`]: particles, pairs, walls, sphere–wall history, sibling releases),
+//! the contact law and the integration parameters by the [`super::World`] that owns them. The
+//! workspace holds nothing a checkpoint needs: everything in it is rebuilt from the state
+//! (the packed particles each step, the rest at a neighbour-list build), so the pass does not
+//! depend on the `World` and a restored world steps bitwise as one that never stopped.
 
-use super::world::{ChunkFlag, Problem, WallAcc, World, MIN_CHUNKS_PER_TASK, PARTICLE_CHUNK};
+use super::error::StepError;
+use super::release::SiblingRelease;
+use crate::counters::Counters;
 pub(crate) use crate::dynamics::contact_law::PairConst;
 pub(crate) use crate::dynamics::contact_model::Body;
 use crate::dynamics::contact_model::{Contact, ContactModel};
-use crate::geometry::pairs::PairForce;
-use crate::geometry::Wall;
+use crate::dynamics::{IntegrationParameters, ParticleSet};
+use crate::geometry::pairs::{PairForce, PairKey};
+use crate::geometry::{PairList, Wall};
 use crate::math::*;
 use rayon::prelude::*;
 
-/// The contact law of the pass: the [`World`]'s law, whose kernels the pass calls through
+/// The contact law of the pass: the `World`'s law, whose kernels the pass calls through
 /// [`ContactModel`] (a second law is a new type implementing it, and this alias).
 pub(crate) type Law = crate::dynamics::ContactLaw;
+
+/// Particles per parallel task in the integration and gather passes.
+pub(crate) const PARTICLE_CHUNK: usize = 256;
+/// Fewest particle chunks a parallel task takes (small scenes run on one thread, without
+/// synchronisation; the split never changes results, only who computes them).
+pub(super) const MIN_CHUNKS_PER_TASK: usize = 4;
+
+/// Per-chunk partial wall loads of the force pass.
+#[derive(Clone, Copy, Debug, Default)]
+struct WallAcc {
+    force: Vec3,
+    moment: Vec3,
+    contacts: usize,
+    stiffness: f64,
+}
+
+/// A problem the force pass found at a particle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+enum Problem {
+    /// None.
+    #[default]
+    None,
+    /// A non-finite force or torque.
+    NonFiniteLoad,
+    /// The particle lies wholly beyond a wall.
+    Escape,
+    /// A non-finite own position, velocity or spin: the source of a NaN that spreads through
+    /// contacts within the step.
+    NonFiniteState,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct ChunkFlag {
+    /// Lowest slot with a problem in the chunk, and the problem (at one slot an escape is
+    /// reported before a non-finite force; [`Problem::NonFiniteState`] is reported before the
+    /// others at any slot).
+    slot: usize,
+    kind: Problem,
+    wall: usize,
+}
+
+/// True when some contact needs tangential history (grain friction of `law` or a wall's
+/// friction > 0).
+pub(crate) fn has_friction(law: &Law, walls: &[Wall]) -> bool {
+    law.friction > 0.0 || walls.iter().any(|w| w.friction > 0.0)
+}
+
+/// Columns of the sphere–wall history per particle: the number of frictional walls, at
+/// least 1.
+pub(crate) fn wall_stride(walls: &[Wall]) -> usize {
+    walls.iter().filter(|w| w.friction > 0.0).count().max(1)
+}
+
+/// The state sets one force pass reads and writes, borrowed from the `World` that owns them.
+pub(crate) struct PassState<'a> {
+    /// The grains: the pass reads their masses and ids, and writes force, torque, velocity
+    /// and spin (positions were moved by the first half kick).
+    pub particles: &'a mut ParticleSet,
+    /// The listed pairs: the pass writes their records and tangential history.
+    pub pairs: &'a mut PairList,
+    /// The walls: the pass writes their loads (force, moment, contacts, stiffness).
+    pub walls: &'a mut [Wall],
+    /// Sphere–wall tangential history, `wall_shear[p * stride + q]` for the q-th frictional
+    /// wall ([`wall_stride`]), m.
+    pub wall_shear: &'a mut Vec<Vec3>,
+    /// Sibling releases in progress: advanced by one step, ended ones dropped.
+    pub release: &'a mut Vec<SiblingRelease>,
+}
+
+/// The step a force pass belongs to.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PassStep {
+    /// Time step of the contact kernels (viscous damping, history increments), s: the
+    /// world's current step, also when only forces are evaluated.
+    pub pair_dt: f64,
+    /// Time step of the second half kick, s (0: forces only, nothing moves).
+    pub dt: f64,
+    /// Number of the step being taken (1 for the first), reported in a [`StepError`].
+    pub step: u64,
+}
+
+/// The force pass and its workspace (see the module documentation). Every buffer is
+/// scratch: rebuilt from the state it is handed, never saved.
+#[derive(Clone, Debug)]
+pub(crate) struct ForcePass {
+    /// Packed copy of the particle fields the pass reads, loaded by the first half kick.
+    bodies: Vec<Body>,
+    /// Pair force and torque sums of each particle (cleared by the first half kick).
+    acc: Vec<Acc>,
+    /// Contact-law constants of each listed pair, and the (list version, law) they are for.
+    pair_k: Vec<PairConst>,
+    pair_k_stamp: Option<(u64, Law)>,
+    /// How the pairs are split between parallel tasks.
+    segments: Segments,
+    /// Particles that may touch each wall before the next rebuild, per chunk and wall:
+    /// `wall_cand[wall_cand_start[c * n_walls + w]..wall_cand_start[c * n_walls + w + 1]]`.
+    wall_cand: Vec<u32>,
+    wall_cand_start: Vec<u32>,
+    /// Per-chunk partial wall loads, `wall_acc[c * n_walls + w]`.
+    wall_acc: Vec<WallAcc>,
+    /// The first problem found in each chunk of particles.
+    flags: Vec<ChunkFlag>,
+    /// (pair, allowance) of the released sibling pairs in this force evaluation, by pair.
+    release_pairs: Vec<(usize, f64)>,
+    /// Set when the releases' pair indices must be looked up again (the pairs or the
+    /// particles changed).
+    release_dirty: bool,
+    /// Counts neighbour-list builds (keys the parallel split and the pair constants).
+    list_version: u64,
+}
+
+impl Default for ForcePass {
+    fn default() -> Self {
+        Self {
+            bodies: Vec::new(),
+            acc: Vec::new(),
+            pair_k: Vec::new(),
+            pair_k_stamp: None,
+            segments: Segments::default(),
+            wall_cand: Vec::new(),
+            wall_cand_start: Vec::new(),
+            wall_acc: Vec::new(),
+            flags: Vec::new(),
+            release_pairs: Vec::new(),
+            release_dirty: true,
+            list_version: 0,
+        }
+    }
+}
 
 /// The record of a contact for the analyses that read contacts after a step.
 #[inline(always)]
@@ -84,7 +226,7 @@ impl Segments {
     }
 
     /// Splits `n` particles into `s` segments of whole chunks and classifies the `keys`.
-    fn plan(&mut self, keys: &[u64], n: usize, s: usize, version: u64) {
+    fn plan(&mut self, keys: &[PairKey], n: usize, s: usize, version: u64) {
         if self.stamp == Some((version, n, s)) {
             return;
         }
@@ -95,7 +237,7 @@ impl Segments {
         self.pair_bounds = self
             .bounds
             .iter()
-            .map(|&b| keys.partition_point(|&k| ((k >> 32) as usize) < b))
+            .map(|&b| keys.partition_point(|k| k.i() < b))
             .collect();
         self.cross.clear();
         self.cross_bounds.clear();
@@ -109,7 +251,7 @@ impl Segments {
                 .enumerate()
                 .map(|(e, key)| (kb + e, key))
             {
-                let j = (key & 0xffff_ffff) as usize;
+                let j = key.j();
                 if j >= end {
                     self.cross.push(k as u32);
                     ends_in.push(self.bounds.partition_point(|&b| b <= j) - 1);
@@ -226,7 +368,7 @@ fn scatter_run<L: ContactModel, const FRICTION: bool, const VISCOUS: bool, const
     kern: &L::Step,
     release: &[(usize, f64)],
     k0: usize,
-    keys: &[u64],
+    keys: &[PairKey],
     pk: &[L::PairConst],
     out: &mut [PairForce],
     shear: &mut [Vec3],
@@ -234,8 +376,8 @@ fn scatter_run<L: ContactModel, const FRICTION: bool, const VISCOUS: bool, const
     let mut dummy = [0.0; 3];
     let pk = &pk[..keys.len()];
     for (kl, ((&key, pk), o)) in keys.iter().zip(pk).zip(out.iter_mut()).enumerate() {
-        let i = (key >> 32) as usize - base;
-        let j = (key & 0xffff_ffff) as usize - base;
+        let i = key.i() - base;
+        let j = key.j() - base;
         let s = if FRICTION { &mut shear[kl] } else { &mut dummy };
         match eval_pair::<L, FRICTION, VISCOUS, RELEASE>(b, kern, pk, release, k0 + kl, i, j, s) {
             Some(c) => {
@@ -248,37 +390,129 @@ fn scatter_run<L: ContactModel, const FRICTION: bool, const VISCOUS: bool, const
     }
 }
 
-impl World {
-    /// Pair forces, walls, body forces, damping and the second half kick (`dt` = 0: forces
-    /// only), from the packed particles and cleared accumulators left by the first half kick.
-    /// See the module documentation.
-    pub(super) fn force_pass(&mut self, dt: f64) -> Result<(), super::StepError> {
-        self.prepare_release();
-        let fr = self.has_friction();
-        let visc = self.law.damping_c > 0.0;
+impl ForcePass {
+    /// Clears the pair-force accumulators and sizes the packed particle copy for `n`
+    /// particles, and hands both to the first half kick, which fills the copy.
+    pub(crate) fn kick_buffers(&mut self, n: usize) -> (&mut [Body], &mut [Acc]) {
+        self.bodies.resize(n, Body::default());
+        self.acc.resize(n, Acc::default());
+        (&mut self.bodies, &mut self.acc)
+    }
+
+    /// Loads the packed particle copy and clears the accumulators as the first half kick
+    /// does, without moving anything (for a force evaluation at rest).
+    pub(crate) fn load_bodies(&mut self, p: &ParticleSet) {
+        self.bodies.clear();
+        self.bodies.extend((0..p.len()).map(|i| Body {
+            x: p.position[i],
+            r: p.radius[i],
+            v: p.velocity[i],
+            inv_m: p.inv_mass[i],
+            w: p.omega[i],
+            _pad: 0.0,
+        }));
+        self.acc.clear();
+        self.acc.resize(p.len(), Acc::default());
+    }
+
+    /// The neighbour list was rebuilt: the parallel split, the pair constants and the
+    /// releases' pair indices are made again at the next pass.
+    pub(crate) fn neighbours_rebuilt(&mut self) {
+        self.list_version += 1;
+        self.release_dirty = true;
+    }
+
+    /// Particles were added or removed: the releases' pair indices are looked up again.
+    pub(crate) fn particles_changed(&mut self) {
+        self.release_dirty = true;
+    }
+
+    /// Lists, per chunk of particles and wall, the particles that may touch the wall before
+    /// the next rebuild: those within `skin` (m) of it now ([`Wall::may_touch`]). The others
+    /// cannot touch it while they and the wall each move less than skin/2, which the rebuild
+    /// criterion ensures; their sphere–wall history in `wall_shear` is cleared (they do not
+    /// touch now).
+    pub(crate) fn list_wall_candidates(
+        &mut self,
+        particles: &ParticleSet,
+        walls: &[Wall],
+        skin: f64,
+        wall_shear: &mut [Vec3],
+    ) {
+        let n = particles.len();
+        let n_walls = walls.len();
+        let stride = wall_stride(walls);
+        let has_shear = wall_shear.len() == n * stride;
+        let (pos, radius) = (&particles.position, &particles.radius);
+        self.wall_cand.clear();
+        self.wall_cand_start.clear();
+        self.wall_cand_start.push(0);
+        for c in 0..n.div_ceil(PARTICLE_CHUNK) {
+            let slots = c * PARTICLE_CHUNK..((c + 1) * PARTICLE_CHUNK).min(n);
+            let mut fq = 0;
+            for wall in walls {
+                for i in slots.clone() {
+                    if wall.may_touch(pos[i], radius[i], skin) {
+                        self.wall_cand.push(i as u32);
+                    } else if wall.friction > 0.0 && has_shear {
+                        wall_shear[i * stride + fq] = [0.0; 3];
+                    }
+                }
+                if wall.friction > 0.0 {
+                    fq += 1;
+                }
+                self.wall_cand_start.push(self.wall_cand.len() as u32);
+            }
+        }
+        debug_assert_eq!(
+            self.wall_cand_start.len(),
+            n.div_ceil(PARTICLE_CHUNK) * n_walls + 1
+        );
+    }
+
+    /// Pair forces, walls, body forces, damping and the second half kick (`at.dt` = 0:
+    /// forces only) on the state sets `s`, from the packed particles and cleared accumulators
+    /// left by the first half kick ([`ForcePass::kick_buffers`] or
+    /// [`ForcePass::load_bodies`]), with the contact law `law` and the damping and gravity of
+    /// `params`; stage timers into `counters` when they are enabled. See the module
+    /// documentation.
+    pub(crate) fn run(
+        &mut self,
+        mut s: PassState<'_>,
+        law: &Law,
+        params: &IntegrationParameters,
+        at: PassStep,
+        counters: &mut Counters,
+    ) -> Result<(), StepError> {
+        self.prepare_release(&mut s, law);
+        let fr = has_friction(law, s.walls);
+        let visc = law.damping_c > 0.0;
         let rel = !self.release_pairs.is_empty();
-        let t1 = self.counters.enabled.then(std::time::Instant::now);
+        let t1 = counters.enabled.then(std::time::Instant::now);
+        let pdt = at.pair_dt;
         match (fr, visc, rel) {
-            (false, false, false) => self.pair_scatter::<false, false, false>(),
-            (false, true, false) => self.pair_scatter::<false, true, false>(),
-            (true, false, false) => self.pair_scatter::<true, false, false>(),
-            (true, true, false) => self.pair_scatter::<true, true, false>(),
-            (false, false, true) => self.pair_scatter::<false, false, true>(),
-            (false, true, true) => self.pair_scatter::<false, true, true>(),
-            (true, false, true) => self.pair_scatter::<true, false, true>(),
-            (true, true, true) => self.pair_scatter::<true, true, true>(),
+            (false, false, false) => self.pair_scatter::<false, false, false>(&mut s, law, pdt),
+            (false, true, false) => self.pair_scatter::<false, true, false>(&mut s, law, pdt),
+            (true, false, false) => self.pair_scatter::<true, false, false>(&mut s, law, pdt),
+            (true, true, false) => self.pair_scatter::<true, true, false>(&mut s, law, pdt),
+            (false, false, true) => self.pair_scatter::<false, false, true>(&mut s, law, pdt),
+            (false, true, true) => self.pair_scatter::<false, true, true>(&mut s, law, pdt),
+            (true, false, true) => self.pair_scatter::<true, false, true>(&mut s, law, pdt),
+            (true, true, true) => self.pair_scatter::<true, true, true>(&mut s, law, pdt),
         }
         if let Some(t1) = t1 {
-            self.counters.pair_forces.total += t1.elapsed();
-            self.counters.pair_forces.calls += 1;
+            counters.pair_forces.total += t1.elapsed();
+            counters.pair_forces.calls += 1;
         }
-        let t2 = self.counters.enabled.then(std::time::Instant::now);
-        let damp = self.params.local_damping > 0.0;
-        let grav = self.params.gravity.is_some();
+        let t2 = counters.enabled.then(std::time::Instant::now);
+        let damp = params.local_damping > 0.0;
+        let grav = params.gravity.is_some();
         macro_rules! go {
             ($($f:literal $v:literal $d:literal $g:literal),*) => {
                 match (fr, visc, damp, grav) {
-                    $(($f, $v, $d, $g) => self.finish_impl::<$f, $v, $d, $g>(dt),)*
+                    $(($f, $v, $d, $g) => {
+                        self.finish_impl::<$f, $v, $d, $g>(&mut s, law, params, at)
+                    })*
                 }
             };
         }
@@ -291,27 +525,30 @@ impl World {
             true true true true
         );
         if let Some(t2) = t2 {
-            self.counters.gather.total += t2.elapsed();
-            self.counters.gather.calls += 1;
+            counters.gather.total += t2.elapsed();
+            counters.gather.calls += 1;
         }
         r
     }
 
     /// Finds the pair index of every sibling release (after a neighbour-list rebuild).
-    fn resolve_release(&mut self) {
-        let p = &self.particles;
+    fn resolve_release(
+        &mut self,
+        p: &ParticleSet,
+        pairs: &PairList,
+        release: &mut [SiblingRelease],
+    ) {
         let mut slot_of = vec![u32::MAX; p.next_id as usize];
         for (k, &id) in p.id.iter().enumerate() {
             slot_of[id as usize] = k as u32;
         }
-        for r in &mut self.release {
+        for r in release {
             let a = slot_of.get(r.id_a as usize).copied().unwrap_or(u32::MAX);
             let b = slot_of.get(r.id_b as usize).copied().unwrap_or(u32::MAX);
             r.pair = usize::MAX;
             if a != u32::MAX && b != u32::MAX {
-                let (i, j) = if a < b { (a, b) } else { (b, a) };
-                let key = ((i as u64) << 32) | j as u64;
-                if let Ok(k) = self.pairs.keys.binary_search(&key) {
+                let key = PairKey::ordered(a as usize, b as usize);
+                if let Ok(k) = pairs.keys.binary_search(&key) {
                     r.pair = k;
                 }
             }
@@ -322,25 +559,24 @@ impl World {
     /// Advances every sibling release by one step and lists the allowance of each released
     /// pair for this force evaluation (`release_pairs`, sorted by pair); releases that ended
     /// act one last time with allowance zero and are dropped.
-    fn prepare_release(&mut self) {
+    fn prepare_release(&mut self, s: &mut PassState<'_>, law: &Law) {
         self.release_pairs.clear();
-        if self.release.is_empty() {
+        if s.release.is_empty() {
             return;
         }
         if self.release_dirty {
-            self.resolve_release();
+            self.resolve_release(s.particles, s.pairs, s.release);
         }
-        let law = self.law;
-        let p = &self.particles;
-        for r in &mut self.release {
+        let p = &*s.particles;
+        for r in s.release.iter_mut() {
             if r.pair == usize::MAX {
                 // Not listed any more: the siblings are farther apart than the skin.
                 r.ramp = 0.0;
                 r.allowance = 0.0;
                 continue;
             }
-            let key = self.pairs.keys[r.pair];
-            let (i, j) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
+            let key = s.pairs.keys[r.pair];
+            let (i, j) = (key.i(), key.j());
             let (ri, rj) = (p.radius[i], p.radius[j]);
             let delta = ri + rj - norm(sub(p.position[j], p.position[i]));
             let r_eff = ri * rj / (ri + rj);
@@ -353,20 +589,19 @@ impl World {
         self.release_pairs.reverse();
         self.release_pairs.sort_by_key(|e| e.0);
         self.release_pairs.dedup_by_key(|e| e.0);
-        self.release.retain(|r| r.ramp > 0.0 || r.allowance > 0.0);
+        s.release.retain(|r| r.ramp > 0.0 || r.allowance > 0.0);
     }
 
     /// Recomputes the per-pair constants after a neighbour-list build or a change of the
     /// contact law.
-    fn update_pair_consts(&mut self) {
-        if self.pair_k_stamp == Some((self.list_version, self.law)) {
+    fn update_pair_consts(&mut self, p: &ParticleSet, pairs: &PairList, law: &Law) {
+        let law = *law;
+        if self.pair_k_stamp == Some((self.list_version, law)) {
             return;
         }
-        let p = &self.particles;
-        let law = self.law;
         self.pair_k.clear();
-        self.pair_k.extend(self.pairs.keys.iter().map(|&key| {
-            let (i, j) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
+        self.pair_k.extend(pairs.keys.iter().map(|&key| {
+            let (i, j) = (key.i(), key.j());
             law.pair_const(p.radius[i], p.radius[j], p.inv_mass[i], p.inv_mass[j])
         }));
         self.pair_k_stamp = Some((self.list_version, law));
@@ -376,27 +611,33 @@ impl World {
     /// torques to the accumulators of its particles.
     // Not inlined: one call per step, and profiles show the stage by name.
     #[inline(never)]
-    fn pair_scatter<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(&mut self) {
-        let n = self.particles.len();
+    fn pair_scatter<const FRICTION: bool, const VISCOUS: bool, const RELEASE: bool>(
+        &mut self,
+        s: &mut PassState<'_>,
+        law: &Law,
+        pair_dt: f64,
+    ) {
+        let n = s.particles.len();
         let n_chunks = n.div_ceil(PARTICLE_CHUNK);
         let want = rayon::current_num_threads()
             .min(n_chunks / MIN_CHUNKS_PER_TASK)
             .max(1);
         self.segments
-            .plan(&self.pairs.keys, n, want, self.list_version);
-        self.update_pair_consts();
-        let kern = self.law.step(self.dt);
+            .plan(&s.pairs.keys, n, want, self.list_version);
+        self.update_pair_consts(s.particles, s.pairs, law);
+        let kern = law.step(pair_dt);
         let pair_k = &self.pair_k[..];
         let release = &self.release_pairs[..];
-        let keys = &self.pairs.keys[..];
+        let pairs = &mut *s.pairs;
+        let keys = &pairs.keys[..];
         let bodies = &self.bodies[..];
         if !FRICTION {
             // No history: an empty slice stands for it in the splits below.
-            self.pairs.shear.clear();
-        } else if self.pairs.shear.len() != keys.len() {
+            pairs.shear.clear();
+        } else if pairs.shear.len() != keys.len() {
             // Friction switched on since the last build (e.g. a wall's): no history yet.
-            self.pairs.shear.clear();
-            self.pairs.shear.resize(keys.len(), [0.0; 3]);
+            pairs.shear.clear();
+            pairs.shear.resize(keys.len(), [0.0; 3]);
         }
 
         if self.segments.count() == 1 {
@@ -409,8 +650,8 @@ impl World {
                 0,
                 keys,
                 pair_k,
-                &mut self.pairs.out,
-                &mut self.pairs.shear,
+                &mut pairs.out,
+                &mut pairs.shear,
             );
             return;
         }
@@ -418,7 +659,7 @@ impl World {
         // Phase 1: the cross pairs, per segment of their first particle.
         let seg = &mut self.segments;
         {
-            let shears = split_at_bounds(&mut self.pairs.shear, &seg.pair_bounds, 1);
+            let shears = split_at_bounds(&mut pairs.shear, &seg.pair_bounds, 1);
             let outs = split_at_bounds(&mut seg.cross_out, &seg.cross_bounds, 1);
             let (cross, pair_bounds, cross_bounds) =
                 (&seg.cross, &seg.pair_bounds, &seg.cross_bounds);
@@ -431,8 +672,7 @@ impl World {
                     let mut dummy = [0.0; 3];
                     for (c, o) in cross[cross_bounds[q]..cross_bounds[q + 1]].iter().zip(out) {
                         let k = *c as usize;
-                        let key = keys[k];
-                        let (i, j) = ((key >> 32) as usize, (key & 0xffff_ffff) as usize);
+                        let (i, j) = (keys[k].i(), keys[k].j());
                         let s = if FRICTION {
                             &mut shear[k - kb]
                         } else {
@@ -448,8 +688,8 @@ impl World {
         // Phase 2: the segments, each on its own particles.
         let seg = &self.segments;
         let accs = split_at_bounds(&mut self.acc, &seg.bounds, 1);
-        let outs = split_at_bounds(&mut self.pairs.out, &seg.pair_bounds, 1);
-        let shears = split_at_bounds(&mut self.pairs.shear, &seg.pair_bounds, 1);
+        let outs = split_at_bounds(&mut pairs.out, &seg.pair_bounds, 1);
+        let shears = split_at_bounds(&mut pairs.shear, &seg.pair_bounds, 1);
         accs.into_par_iter()
             .zip(outs)
             .zip(shears)
@@ -461,7 +701,7 @@ impl World {
                 // Cross pairs ending here: their indices precede all of this segment's pairs.
                 for &c in &seg.incoming[seg.incoming_bounds[q]..seg.incoming_bounds[q + 1]] {
                     if let Some(ct) = &seg.cross_out[c as usize] {
-                        let j = (keys[seg.cross[c as usize] as usize] & 0xffff_ffff) as usize;
+                        let j = keys[seg.cross[c as usize] as usize].j();
                         add_to_j::<FRICTION>(&mut acc[j - base], ct);
                     }
                 }
@@ -491,7 +731,7 @@ impl World {
                     out[z] = PairForce::default();
                     if let Some(ct) = ct {
                         out[z] = record(ct);
-                        let i = (keys[ck] >> 32) as usize;
+                        let i = keys[ck].i();
                         add_to_i::<FRICTION>(&mut acc[i - base], ct);
                     }
                     k = ck + 1;
@@ -575,7 +815,7 @@ fn wall_contacts<L: ContactModel, const FRICTION: bool, const VISCOUS: bool>(
     }
 }
 
-impl World {
+impl ForcePass {
     /// Walls, gravity, local damping and the second half kick, per chunk of particles, from
     /// the pair sums in `acc`; writes the particles' force, torque, velocity and spin.
     // Not inlined: one call per step, and profiles show the stage by name.
@@ -587,40 +827,44 @@ impl World {
         const GRAV: bool,
     >(
         &mut self,
-        dt: f64,
-    ) -> Result<(), super::StepError> {
-        let n = self.particles.len();
-        let n_walls = self.walls.len();
+        s: &mut PassState<'_>,
+        law: &Law,
+        params: &IntegrationParameters,
+        at: PassStep,
+    ) -> Result<(), StepError> {
+        let dt = at.dt;
+        let n = s.particles.len();
+        let n_walls = s.walls.len();
         let n_chunks = n.div_ceil(PARTICLE_CHUNK);
-        let stride = self.wall_stride();
+        let stride = wall_stride(s.walls);
         self.wall_acc.clear();
         let wall_chunk = n_walls.max(1);
         self.wall_acc
             .resize(n_chunks * wall_chunk, WallAcc::default());
         self.flags.clear();
         self.flags.resize(n_chunks, ChunkFlag::default());
-        if self.wall_shear.len() != n * stride {
-            self.wall_shear.resize(n * stride, [0.0; 3]);
+        if s.wall_shear.len() != n * stride {
+            s.wall_shear.resize(n * stride, [0.0; 3]);
         }
         assert!(n_walls <= 16, "at most 16 walls are supported");
         // Index of each wall among the frictional walls (usize::MAX if frictionless).
         let mut fric_slot = [usize::MAX; 16];
         let mut q = 0;
-        for (w, wall) in self.walls.iter().enumerate() {
+        for (w, wall) in s.walls.iter().enumerate() {
             if wall.friction > 0.0 {
                 fric_slot[w] = q;
                 q += 1;
             }
         }
-        let law = self.law;
-        let pair_dt = self.dt;
-        let alpha = self.params.local_damping;
-        let g = self.params.gravity.unwrap_or([0.0; 3]);
+        let law = *law;
+        let pair_dt = at.pair_dt;
+        let alpha = params.local_damping;
+        let g = params.gravity.unwrap_or([0.0; 3]);
         let h = 0.5 * dt;
-        let walls = &self.walls;
+        let walls = &*s.walls;
         let (cand, cand_start) = (&self.wall_cand, &self.wall_cand_start);
         let bodies = &self.bodies;
-        let p = &mut self.particles;
+        let p = &mut *s.particles;
         let (mass, inv_mass, inv_inertia) = (&p.mass, &p.inv_mass, &p.inv_inertia);
         p.force
             .par_chunks_mut(PARTICLE_CHUNK)
@@ -628,7 +872,7 @@ impl World {
             .zip(p.velocity.par_chunks_mut(PARTICLE_CHUNK))
             .zip(p.omega.par_chunks_mut(PARTICLE_CHUNK))
             .zip(self.acc.par_chunks_mut(PARTICLE_CHUNK))
-            .zip(self.wall_shear.par_chunks_mut(PARTICLE_CHUNK * stride))
+            .zip(s.wall_shear.par_chunks_mut(PARTICLE_CHUNK * stride))
             .zip(self.wall_acc.par_chunks_mut(wall_chunk))
             .zip(self.flags.par_iter_mut())
             .with_min_len(MIN_CHUNKS_PER_TASK)
@@ -723,7 +967,7 @@ impl World {
                     }
                 },
             );
-        for (wi, wall) in self.walls.iter_mut().enumerate() {
+        for (wi, wall) in s.walls.iter_mut().enumerate() {
             let mut f = [0.0; 3];
             let mut m = [0.0; 3];
             let mut cnt = 0;
@@ -745,21 +989,21 @@ impl World {
             .iter()
             .find(|f| f.kind == Problem::NonFiniteState);
         if let Some(fl) = source.or_else(|| self.flags.iter().find(|f| f.kind != Problem::None)) {
-            let id = self.particles.id[fl.slot];
+            let id = s.particles.id[fl.slot];
             return Err(match fl.kind {
-                Problem::NonFiniteLoad => super::StepError::NonFinite {
+                Problem::NonFiniteLoad => StepError::NonFinite {
                     id,
-                    step: self.steps + 1,
+                    step: at.step,
                     what: "force or torque",
                 },
-                Problem::NonFiniteState => super::StepError::NonFinite {
+                Problem::NonFiniteState => StepError::NonFinite {
                     id,
-                    step: self.steps + 1,
+                    step: at.step,
                     what: "position, velocity or spin",
                 },
-                Problem::Escape | Problem::None => super::StepError::Escaped {
+                Problem::Escape | Problem::None => StepError::Escaped {
                     id,
-                    step: self.steps + 1,
+                    step: at.step,
                     wall: fl.wall,
                 },
             });
@@ -783,7 +1027,8 @@ pub(super) fn sign(x: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::dynamics::particles::NewParticle;
-    use crate::dynamics::{IntegrationParameters, Material};
+    use crate::dynamics::Material;
+    use crate::pipeline::World;
     use rand::{Rng, SeedableRng};
 
     /// Lattice spacing of the test packing, m.
@@ -847,12 +1092,12 @@ mod tests {
                 .unwrap();
             pool.install(|| w.compute_forces()).unwrap();
             assert_eq!(
-                w.segments.count(),
+                w.pass.segments.count(),
                 threads,
                 "segments for {threads} threads"
             );
             if threads > 1 {
-                assert!(!w.segments.cross.is_empty(), "no cross pair to test");
+                assert!(!w.pass.segments.cross.is_empty(), "no cross pair to test");
             }
             let touching = w.pairs.n_touching();
             assert!(touching > w.particles.len(), "only {touching} contacts");
@@ -897,7 +1142,7 @@ mod tests {
         for threads in [1, 3, 4] {
             let mut w = base.clone();
             in_pool(&mut w, threads, 100);
-            assert_eq!(w.segments.count(), threads);
+            assert_eq!(w.pass.segments.count(), threads);
             runs.push(w);
         }
         let a = &runs[0];

@@ -5,6 +5,7 @@ mod contact_step;
 pub mod error;
 mod force_pass;
 pub mod loads;
+mod release;
 pub mod state;
 pub mod world;
 

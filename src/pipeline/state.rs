@@ -5,9 +5,10 @@
 //! pairs in the same (sorted) order, so every force sum is taken in the same order; pairs that
 //! do not touch contribute exact zeros.
 
-use super::world::{SiblingRelease, World};
+use super::release::SiblingRelease;
+use super::world::World;
 use crate::dynamics::{IntegrationParameters, Material, ParticleSet};
-use crate::geometry::Wall;
+use crate::geometry::{PairKey, Wall};
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -22,8 +23,8 @@ pub struct WorldState {
     pub material: Material,
     /// Integration parameters.
     pub params: IntegrationParameters,
-    /// Pair keys `(i << 32) | j` with tangential history.
-    pub pair_keys: Vec<u64>,
+    /// Keys of the listed pairs with tangential history (serialized as `(i << 32) | j`).
+    pub pair_keys: Vec<PairKey>,
     /// Tangential history per pair (empty without friction), m.
     pub pair_shear: Vec<Vec3>,
     /// Sphere–wall tangential history.

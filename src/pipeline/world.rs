@@ -16,105 +16,26 @@
 //!
 //! Features a scene does not use are compiled out of the hot loops: the pair and gather
 //! kernels are monomorphised on friction, viscous damping, local damping and gravity.
+//!
+//! The `World` owns the state sets (particles, walls, pairs and their history, sibling
+//! releases, time) and the neighbour list; the force pass ([`super::force_pass::ForcePass`])
+//! owns its scratch buffers and is handed the state sets for each pass. The dependency goes
+//! one way: this module uses the force pass, the force pass does not know the `World`.
 
 use super::error::StepError;
-use super::force_pass::{sign, Acc, Body, PairConst, Segments};
+use super::force_pass::{
+    self, sign, Body, ForcePass, PassState, PassStep, MIN_CHUNKS_PER_TASK, PARTICLE_CHUNK,
+};
+pub use super::release::SiblingRelease;
 use crate::counters::Counters;
 use crate::dynamics::contact_law::ContactLaw;
 use crate::dynamics::integration::fines_inertia_factor;
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::{IntegrationParameters, Material, ParticleSet};
 use crate::error::InvalidValue;
-use crate::geometry::{HierarchicalGrid, PairList, Wall, WallShape};
+use crate::geometry::{HierarchicalGrid, PairKey, PairList, Wall, WallShape};
 use crate::math::*;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
-
-/// Particles per parallel task in the integration and gather passes.
-pub(crate) const PARTICLE_CHUNK: usize = 256;
-/// Fewest particle chunks a parallel task takes (small scenes run on one thread, without
-/// synchronisation; the split never changes results, only who computes them).
-pub(super) const MIN_CHUNKS_PER_TASK: usize = 4;
-
-/// Per-chunk partial wall loads of the force pass.
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct WallAcc {
-    pub force: Vec3,
-    pub moment: Vec3,
-    pub contacts: usize,
-    pub stiffness: f64,
-}
-
-/// A problem the force pass found at a particle.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub(super) enum Problem {
-    /// None.
-    #[default]
-    None,
-    /// A non-finite force or torque.
-    NonFiniteLoad,
-    /// The particle lies wholly beyond a wall.
-    Escape,
-    /// A non-finite own position, velocity or spin: the source of a NaN that spreads through
-    /// contacts within the step.
-    NonFiniteState,
-}
-
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct ChunkFlag {
-    /// Lowest slot with a problem in the chunk, and the problem (at one slot an escape is
-    /// reported before a non-finite force; [`Problem::NonFiniteState`] is reported before the
-    /// others at any slot).
-    pub slot: usize,
-    pub kind: Problem,
-    pub wall: usize,
-}
-
-/// A pair of sibling fragments whose artificial initial overlap is being released.
-///
-/// While it is active the siblings' contact acts on the overlap minus `allowance`, with
-/// allowance = max(ramp, delta - delta_cap, 0): `ramp` starts at the initial overlap and
-/// falls by `rate` every step, and delta_cap is the overlap at which the Hertz force equals
-/// `force_cap`. So the siblings push each other apart no faster than the ramp allows and never
-/// with more than `force_cap`; the sibling contact is frictionless meanwhile. The entry ends
-/// when both the ramp and the allowance reach zero (or the siblings leave the neighbour list).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SiblingRelease {
-    /// Stable id of the first sibling.
-    pub id_a: u64,
-    /// Stable id of the second sibling.
-    pub id_b: u64,
-    /// Remaining ramp, m.
-    pub ramp: f64,
-    /// Ramp decrement per step, m.
-    pub rate: f64,
-    /// Largest force the released contact may carry, N.
-    pub force_cap: f64,
-    /// Current allowance, m.
-    pub allowance: f64,
-    #[serde(skip, default = "unresolved")]
-    pub(super) pair: usize,
-}
-
-fn unresolved() -> usize {
-    usize::MAX
-}
-
-impl SiblingRelease {
-    /// A release of two siblings overlapping by `overlap` (m) over `steps` steps, with the
-    /// sibling force capped at `force_cap` (N).
-    pub fn new(id_a: u64, id_b: u64, overlap: f64, steps: u64, force_cap: f64) -> Self {
-        Self {
-            id_a,
-            id_b,
-            ramp: overlap,
-            rate: overlap / steps.max(1) as f64,
-            force_cap,
-            allowance: overlap,
-            pair: usize::MAX,
-        }
-    }
-}
 
 /// A scene and its state.
 #[derive(Clone, Debug)]
@@ -144,33 +65,16 @@ pub struct World {
     pub counters: Counters,
     /// Sibling pairs whose initial overlap is being released.
     pub release: Vec<SiblingRelease>,
-    pub(super) release_dirty: bool,
-    /// (pair, allowance) of the released sibling pairs in this force evaluation, by pair.
-    pub(super) release_pairs: Vec<(usize, f64)>,
+    /// The force pass with its workspace.
+    pub(super) pass: ForcePass,
     grid: HierarchicalGrid,
     skin: f64,
     ref_pos: Vec<Vec3>,
     /// Wall shapes at the last neighbour-list build.
     wall_ref: Vec<WallShape>,
-    /// Particles that may touch each wall before the next rebuild, per chunk and wall:
-    /// `wall_cand[wall_cand_start[c * n_walls + w]..wall_cand_start[c * n_walls + w + 1]]`.
-    pub(super) wall_cand: Vec<u32>,
-    pub(super) wall_cand_start: Vec<u32>,
-    /// Counts neighbour-list builds (keys the parallel split of the pair pass).
-    pub(super) list_version: u64,
-    pub(super) segments: Segments,
-    /// Packed copy of the particle fields the force pass reads, loaded by the first half kick.
-    pub(super) bodies: Vec<Body>,
-    /// Pair force and torque sums of each particle (cleared by the first half kick).
-    pub(super) acc: Vec<Acc>,
-    /// Contact-law constants of each listed pair, and the (list version, law) they are for.
-    pub(super) pair_k: Vec<PairConst>,
-    pub(super) pair_k_stamp: Option<(u64, ContactLaw)>,
     needs_rebuild: bool,
     max_disp2: f64,
-    key_scratch: Vec<u64>,
-    pub(super) wall_acc: Vec<WallAcc>,
-    pub(super) flags: Vec<ChunkFlag>,
+    key_scratch: Vec<PairKey>,
     disp_partial: Vec<f64>,
 }
 
@@ -209,25 +113,14 @@ impl World {
             steps: 0,
             counters: Counters::default(),
             release: Vec::new(),
-            release_dirty: true,
-            release_pairs: Vec::new(),
+            pass: ForcePass::default(),
             grid: HierarchicalGrid::default(),
             skin: 0.0,
             ref_pos: Vec::new(),
             wall_ref: Vec::new(),
-            wall_cand: Vec::new(),
-            wall_cand_start: Vec::new(),
-            list_version: 0,
-            segments: Segments::default(),
-            bodies: Vec::new(),
-            acc: Vec::new(),
-            pair_k: Vec::new(),
-            pair_k_stamp: None,
             needs_rebuild: true,
             max_disp2: 0.0,
             key_scratch: Vec::new(),
-            wall_acc: Vec::new(),
-            flags: Vec::new(),
             disp_partial: Vec::new(),
         };
         w.update_time_step();
@@ -236,15 +129,12 @@ impl World {
 
     /// True when some contact needs tangential history (grain or wall friction > 0).
     pub fn has_friction(&self) -> bool {
-        self.law.friction > 0.0 || self.walls.iter().any(|w| w.friction > 0.0)
+        force_pass::has_friction(&self.law, &self.walls)
     }
 
+    /// Columns of [`World::wall_shear`] per particle (the frictional walls, at least 1).
     pub(super) fn wall_stride(&self) -> usize {
-        self.walls
-            .iter()
-            .filter(|w| w.friction > 0.0)
-            .count()
-            .max(1)
+        force_pass::wall_stride(&self.walls)
     }
 
     /// The automatic time step: dt_safety × Rayleigh step of the smallest particle, with the
@@ -309,7 +199,7 @@ impl World {
         self.wall_shear
             .resize(self.particles.len() * stride, [0.0; 3]);
         self.needs_rebuild = true;
-        self.release_dirty = true;
+        self.pass.particles_changed();
         self.update_time_step();
     }
 
@@ -385,54 +275,22 @@ impl World {
         self.pairs.replace(&mut self.key_scratch, n, keep);
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(&self.particles.position);
-        self.list_wall_candidates();
-        self.list_version += 1;
+        self.pass.list_wall_candidates(
+            &self.particles,
+            &self.walls,
+            self.skin,
+            &mut self.wall_shear,
+        );
+        self.wall_ref.clear();
+        self.wall_ref.extend(self.walls.iter().map(|w| w.shape));
+        self.pass.neighbours_rebuilt();
         self.needs_rebuild = false;
-        self.release_dirty = true;
         self.max_disp2 = 0.0;
         self.counters.rebuilds += 1;
         if let Some(t0) = t0 {
             self.counters.neighbour_rebuild.total += t0.elapsed();
             self.counters.neighbour_rebuild.calls += 1;
         }
-    }
-
-    /// Lists, per chunk of particles and wall, the particles that may touch the wall before
-    /// the next rebuild: those within the skin of it now ([`Wall::may_touch`]). The others
-    /// cannot touch it while they and the wall each move less than skin/2, which the rebuild
-    /// criterion ensures; their sphere–wall history is cleared (they do not touch now).
-    fn list_wall_candidates(&mut self) {
-        let n = self.particles.len();
-        let n_walls = self.walls.len();
-        let stride = self.wall_stride();
-        let has_shear = self.wall_shear.len() == n * stride;
-        let (pos, radius) = (&self.particles.position, &self.particles.radius);
-        self.wall_cand.clear();
-        self.wall_cand_start.clear();
-        self.wall_cand_start.push(0);
-        for c in 0..n.div_ceil(PARTICLE_CHUNK) {
-            let slots = c * PARTICLE_CHUNK..((c + 1) * PARTICLE_CHUNK).min(n);
-            let mut fq = 0;
-            for wall in &self.walls {
-                for i in slots.clone() {
-                    if wall.may_touch(pos[i], radius[i], self.skin) {
-                        self.wall_cand.push(i as u32);
-                    } else if wall.friction > 0.0 && has_shear {
-                        self.wall_shear[i * stride + fq] = [0.0; 3];
-                    }
-                }
-                if wall.friction > 0.0 {
-                    fq += 1;
-                }
-                self.wall_cand_start.push(self.wall_cand.len() as u32);
-            }
-        }
-        debug_assert_eq!(
-            self.wall_cand_start.len(),
-            n.div_ceil(PARTICLE_CHUNK) * n_walls + 1
-        );
-        self.wall_ref.clear();
-        self.wall_ref.extend(self.walls.iter().map(|w| w.shape));
     }
 
     /// True when the neighbour list (pairs and wall candidates) must be rebuilt before the
@@ -456,8 +314,27 @@ impl World {
         if self.list_is_stale() {
             self.rebuild_neighbours();
         }
-        self.load_bodies();
+        self.pass.load_bodies(&self.particles);
         self.force_pass(0.0)
+    }
+
+    /// The force pass of a step whose second half kick has `dt` seconds (0: forces only):
+    /// the pass's workspace handed this world's state sets.
+    fn force_pass(&mut self, dt: f64) -> Result<(), StepError> {
+        let state = PassState {
+            particles: &mut self.particles,
+            pairs: &mut self.pairs,
+            walls: &mut self.walls,
+            wall_shear: &mut self.wall_shear,
+            release: &mut self.release,
+        };
+        let at = PassStep {
+            pair_dt: self.dt,
+            dt,
+            step: self.steps + 1,
+        };
+        self.pass
+            .run(state, &self.law, &self.params, at, &mut self.counters)
     }
 
     /// Advances the world by one time step of [`World::dt`] seconds.
@@ -552,8 +429,7 @@ impl World {
         let n_chunks = n.div_ceil(PARTICLE_CHUNK);
         self.disp_partial.clear();
         self.disp_partial.resize(n_chunks, 0.0);
-        self.bodies.resize(n, Body::default());
-        self.acc.resize(n, Acc::default());
+        let (bodies, accs) = self.pass.kick_buffers(n);
         let h = 0.5 * dt;
         let ref_pos = &self.ref_pos;
         let has_ref = ref_pos.len() == n;
@@ -562,8 +438,8 @@ impl World {
         let (velocity, omega) = (&p.velocity, &p.omega);
         p.position
             .par_chunks_mut(PARTICLE_CHUNK)
-            .zip(self.bodies.par_chunks_mut(PARTICLE_CHUNK))
-            .zip(self.acc.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(bodies.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(accs.par_chunks_mut(PARTICLE_CHUNK))
             .zip(self.disp_partial.par_iter_mut())
             .with_min_len(MIN_CHUNKS_PER_TASK)
             .enumerate()
@@ -595,7 +471,7 @@ impl World {
                         w,
                         _pad: 0.0,
                     };
-                    accs[k] = Acc::default();
+                    accs[k] = Default::default();
                     if has_ref {
                         // Like f64::max, a NaN displacement is ignored here (a NaN position is
                         // reported by the force pass).
@@ -609,23 +485,6 @@ impl World {
             });
         let m = self.disp_partial.iter().copied().fold(0.0, f64::max);
         self.max_disp2 = if has_ref { m } else { f64::INFINITY };
-    }
-
-    /// Loads the packed particle copy and clears the accumulators as [`World::kick_drift`]
-    /// does, without moving anything (for [`World::compute_forces`]).
-    fn load_bodies(&mut self) {
-        let p = &self.particles;
-        self.bodies.clear();
-        self.bodies.extend((0..p.len()).map(|i| Body {
-            x: p.position[i],
-            r: p.radius[i],
-            v: p.velocity[i],
-            inv_m: p.inv_mass[i],
-            w: p.omega[i],
-            _pad: 0.0,
-        }));
-        self.acc.clear();
-        self.acc.resize(p.len(), Acc::default());
     }
 
     /// Elastic energy stored in all contacts, grain–grain and grain–wall: Hertz normal energy
