@@ -4,6 +4,7 @@
 
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::{IntegrationParameters, Material};
+use crate::error::Error;
 use crate::geometry::walls::WallShape;
 use crate::geometry::Wall;
 use crate::pipeline::World;
@@ -25,17 +26,19 @@ pub struct Packing {
 }
 
 /// Reads `<name>.xyzr` (or `<name>.xyzr.gz`) and `<name>.ztop` from `dir`.
-pub fn read_packing(dir: &Path, name: &str) -> Result<Packing, String> {
+pub fn read_packing(dir: &Path, name: &str) -> Result<Packing, Error> {
     let plain = dir.join(format!("{name}.xyzr"));
     let gz = dir.join(format!("{name}.xyzr.gz"));
     let text = if plain.exists() {
-        std::fs::read_to_string(&plain).map_err(|e| format!("{}: {e}", plain.display()))?
+        std::fs::read_to_string(&plain)
+            .map_err(|e| Error::input(format!("{}: {e}", plain.display())))?
     } else {
-        let f = std::fs::File::open(&gz).map_err(|e| format!("{}: {e}", gz.display()))?;
+        let f =
+            std::fs::File::open(&gz).map_err(|e| Error::input(format!("{}: {e}", gz.display())))?;
         let mut s = String::new();
         flate2::read::GzDecoder::new(f)
             .read_to_string(&mut s)
-            .map_err(|e| format!("{}: {e}", gz.display()))?;
+            .map_err(|e| Error::input(format!("{}: {e}", gz.display())))?;
         s
     };
     let mut spheres = Vec::new();
@@ -44,21 +47,24 @@ pub fn read_packing(dir: &Path, name: &str) -> Result<Packing, String> {
             .split_whitespace()
             .map(|t| t.parse::<f64>())
             .collect::<Result<_, _>>()
-            .map_err(|e| format!("{name}.xyzr line {}: {e}", ln + 1))?;
+            .map_err(|e| Error::input(format!("{name}.xyzr line {}: {e}", ln + 1)))?;
         if v.is_empty() {
             continue;
         }
         if v.len() != 4 {
-            return Err(format!("{name}.xyzr line {}: expected x y z r", ln + 1));
+            return Err(Error::input(format!(
+                "{name}.xyzr line {}: expected x y z r",
+                ln + 1
+            )));
         }
         spheres.push([v[0], v[1], v[2], v[3]]);
     }
     let zt = dir.join(format!("{name}.ztop"));
     let z_top = std::fs::read_to_string(&zt)
-        .map_err(|e| format!("{}: {e}", zt.display()))?
+        .map_err(|e| Error::input(format!("{}: {e}", zt.display())))?
         .trim()
         .parse::<f64>()
-        .map_err(|e| format!("{}: {e}", zt.display()))?;
+        .map_err(|e| Error::input(format!("{}: {e}", zt.display())))?;
     Ok(Packing { spheres, z_top })
 }
 
@@ -67,11 +73,15 @@ pub fn read_packing(dir: &Path, name: &str) -> Result<Packing, String> {
 /// (n/857)^(1/3)), fixed bottom plane, top platen moving down at an axial strain rate of
 /// 1 /s; G = 28 GPa, nu = 0.25, rho = 2650 kg/m3, grain friction 0.5, restitution 0.5,
 /// gravity on, dt = 0.2 × Rayleigh step = 2.107e-7 s.
-pub fn peer_oedometer(n: usize) -> Result<World, String> {
+pub fn peer_oedometer(n: usize) -> Result<World, Error> {
     let (name, rc) = match n {
         857 => ("dense857", 0.01),
         20000 => ("dense20000", 0.028577),
-        _ => return Err(format!("peer scene: n = {n}: only 857 and 20000 exist")),
+        _ => {
+            return Err(Error::input(format!(
+                "peer scene: n = {n}: only 857 and 20000 exist"
+            )))
+        }
     };
     let pk = read_packing(&packing_dir(), name)?;
     let material = Material {
@@ -95,11 +105,12 @@ pub fn peer_oedometer(n: usize) -> Result<World, String> {
 /// Writes `<name>.xyzr.gz` (one sphere per line: x y z r, m) and `<name>.ztop` (platen
 /// height, m) into `dir`. Positions keep 9 significant digits (0.1 nm at the scale of the
 /// oedometer, under 1e-3 of the smallest contact overlap), radii are written exactly.
-pub fn write_packing(dir: &Path, name: &str, pk: &Packing) -> Result<(), String> {
+pub fn write_packing(dir: &Path, name: &str, pk: &Packing) -> Result<(), Error> {
     use std::io::Write;
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::input(format!("{}: {e}", dir.display())))?;
     let path = dir.join(format!("{name}.xyzr.gz"));
-    let f = std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let f = std::fs::File::create(&path)
+        .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
     let mut gz = flate2::write::GzEncoder::new(f, flate2::Compression::best());
     let mut text = String::with_capacity(pk.spheres.len() * 64);
     for s in &pk.spheres {
@@ -110,9 +121,10 @@ pub fn write_packing(dir: &Path, name: &str, pk: &Packing) -> Result<(), String>
     }
     gz.write_all(text.as_bytes())
         .and_then(|_| gz.finish().map(|_| ()))
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
     let zt = dir.join(format!("{name}.ztop"));
-    std::fs::write(&zt, format!("{:e}\n", pk.z_top)).map_err(|e| format!("{}: {e}", zt.display()))
+    std::fs::write(&zt, format!("{:e}\n", pk.z_top))
+        .map_err(|e| Error::input(format!("{}: {e}", zt.display())))
 }
 
 /// Compressive stress on a plane wall, Pa: -(F · n) / `area`, with F the force exerted by the
@@ -262,7 +274,7 @@ impl PolyPackingSpec {
 /// solid volume, phi0 = `spec.insertion_fraction`): each grain takes the first uniformly
 /// drawn position (ChaCha8 seeded by `spec.seed`) that overlaps no grain placed before and
 /// no wall. Returns the packing (z_top = H0).
-pub fn insert_poly_grains(spec: &PolyPackingSpec) -> Result<Packing, String> {
+pub fn insert_poly_grains(spec: &PolyPackingSpec) -> Result<Packing, Error> {
     let classes = spec.size_classes();
     let mut radii: Vec<f64> = Vec::new();
     for &(d, n) in &classes {
@@ -275,7 +287,7 @@ pub fn insert_poly_grains(spec: &PolyPackingSpec) -> Result<Packing, String> {
     let rc = spec.cylinder_radius;
     let h0 = vs / (spec.insertion_fraction * std::f64::consts::PI * rc * rc);
     let spheres = insert_into_cylinder(Vec::new(), &radii, rc, h0, spec.seed)
-        .map_err(|e| format!("{e} at solid fraction {}", spec.insertion_fraction))?;
+        .map_err(|e| Error::input(format!("{e} at solid fraction {}", spec.insertion_fraction)))?;
     Ok(Packing { spheres, z_top: h0 })
 }
 
@@ -290,13 +302,13 @@ pub fn insert_into_cylinder(
     rc: f64,
     h0: f64,
     seed: u64,
-) -> Result<Vec<[f64; 4]>, String> {
+) -> Result<Vec<[f64; 4]>, Error> {
     use rand::{Rng, SeedableRng};
     let r_max = radii.iter().copied().fold(0.0, f64::max);
     if !(rc > r_max && h0 > 2.0 * r_max) {
-        return Err(format!(
+        return Err(Error::input(format!(
             "insertion: cylinder radius {rc} m and height {h0} m cannot hold a grain of radius {r_max} m"
-        ));
+        )));
     }
     // Uniform grid of cells of edge h; each grain is listed in every cell its bounding box touches.
     let r_min = radii
@@ -373,9 +385,9 @@ pub fn insert_into_cylinder(
             break;
         }
         if !placed {
-            return Err(format!(
+            return Err(Error::input(format!(
                 "insertion: no room for grain {m} (radius {r} m) after {MAX_TRIES} tries"
-            ));
+            )));
         }
     }
     Ok(spheres)
@@ -388,7 +400,7 @@ fn oedometer_world(
     rc: f64,
     material: Material,
     params: IntegrationParameters,
-) -> Result<World, String> {
+) -> Result<World, Error> {
     let walls = vec![
         Wall::plane([0.0; 3], [0.0, 0.0, 1.0]),
         Wall::plane([0.0, 0.0, pk.z_top], [0.0, 0.0, -1.0]),
@@ -404,7 +416,7 @@ fn world_from_packing(
     material: Material,
     params: IntegrationParameters,
     walls: Vec<Wall>,
-) -> Result<World, String> {
+) -> Result<World, Error> {
     let mut w = World::new(material, params, walls)?;
     let ps: Vec<NewParticle> = pk
         .spheres
@@ -447,7 +459,7 @@ fn packing_of(world: &World) -> Packing {
 pub fn make_poly_packing(
     spec: &PolyPackingSpec,
     mut log: impl FnMut(&str),
-) -> Result<Packing, String> {
+) -> Result<Packing, Error> {
     let loose = insert_poly_grains(spec)?;
     log(&format!(
         "inserted {} grains in a cylinder R = {} m, H0 = {:.4e} m",
@@ -513,9 +525,9 @@ pub fn make_poly_packing(
             }
         }
         if steps >= spec.max_steps {
-            return Err(format!(
+            return Err(Error::input(format!(
                 "packing: not static after {steps} steps (stress {sigma:.3e} Pa, target {target:.3e})"
-            ));
+            )));
         }
         w.run(CHUNK).map_err(|e| e.to_string())?;
         steps += CHUNK;
@@ -568,7 +580,7 @@ pub fn benchmark_params() -> IntegrationParameters {
 /// bottom plane, top platen moving down at an axial strain rate of 1 /s (v = z_top × 1 /s);
 /// the material and integration of [`peer_oedometer`]: dt = 0.2 × Rayleigh step of the
 /// smallest grain (0.125 mm).
-pub fn poly_oedometer() -> Result<World, String> {
+pub fn poly_oedometer() -> Result<World, Error> {
     let pk = read_packing(&packing_dir(), "poly16")?;
     let mut w = oedometer_world(
         &pk,
@@ -606,9 +618,12 @@ impl LatticeSpec {
     /// wall contact (uniform on [-a, a]) each touch with probability 0.9, i.e. about
     /// 6 × 0.9 = 5.4 contacts per sphere (walls included) at overlaps of a few um (MPa
     /// stresses with the benchmark material). Seed 1.
-    pub fn benchmark(n: usize) -> Result<Self, String> {
-        let dims = lattice_dims(n)
-            .ok_or_else(|| format!("lattice: {n} spheres do not make a box of aspect <= 2"))?;
+    pub fn benchmark(n: usize) -> Result<Self, Error> {
+        let dims = lattice_dims(n).ok_or_else(|| {
+            Error::input(format!(
+                "lattice: {n} spheres do not make a box of aspect <= 2"
+            ))
+        })?;
         let jitter = 2.0e-3;
         Ok(Self {
             dims,
@@ -697,7 +712,7 @@ pub fn lattice_packing(spec: &LatticeSpec) -> Packing {
 /// z = 0 (wall 0), top platen z = L_z (wall 1, fixed), x = 0, x = L_x, y = 0, y = L_y; the
 /// benchmark material and integration ([`benchmark_material`], [`benchmark_params`]: gravity
 /// on, dt = 0.2 × Rayleigh step = 2.107e-7 s for 2 mm). Forces are evaluated once.
-pub fn lattice_box(spec: &LatticeSpec) -> Result<World, String> {
+pub fn lattice_box(spec: &LatticeSpec) -> Result<World, Error> {
     let pk = lattice_packing(spec);
     let [lx, ly, lz] = spec.box_size();
     let walls = vec![
@@ -721,7 +736,7 @@ pub const POLY32_EXTRA_GRAINS: usize = 10_000;
 /// [`insert_into_cylinder`] (seed 32) into the pores of the pressed poly16 packing, inside
 /// its cylinder and below its platen. The new fines touch nothing: like the 45 % of poly16's
 /// grains that carry no load, they are rattlers.
-pub fn poly32_packing() -> Result<Packing, String> {
+pub fn poly32_packing() -> Result<Packing, Error> {
     let pk = read_packing(&packing_dir(), "poly16")?;
     let w: Vec<f64> = (13..16).map(|k| (2.5 * k as f64 / 3.0).exp2()).collect();
     let total: f64 = w.iter().sum();
@@ -746,7 +761,7 @@ pub fn poly32_packing() -> Result<Packing, String> {
 /// The 32:1 polydisperse oedometer (scene d of `docs/benchmark.md`): [`poly32_packing`] with
 /// the walls, material, integration and platen motion of [`poly_oedometer`]; dt = 0.2 ×
 /// Rayleigh step of the 0.0625 mm grains (6.6e-9 s).
-pub fn poly32_oedometer() -> Result<World, String> {
+pub fn poly32_oedometer() -> Result<World, Error> {
     let pk = poly32_packing()?;
     let mut w = oedometer_world(
         &pk,

@@ -7,6 +7,7 @@ use super::metrics::{
     size_class_counts, yield_point, FractalFit,
 };
 use crate::breakage::{Criterion, WeibullStrength};
+use crate::error::Error;
 use crate::io::{read_header, read_series, read_snapshot, SeriesRow, Snapshot};
 use crate::oedometer::SceneConfig;
 use serde::Serialize;
@@ -301,12 +302,12 @@ pub fn summarize_file(path: &Path) -> SimulationSummary {
         ..Default::default()
     };
     if let Err(e) = fill(path, &mut out) {
-        out.error = Some(e);
+        out.error = Some(e.to_string());
     }
     out
 }
 
-fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), String> {
+fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), Error> {
     let header = read_header(path).map_err(|e| e.to_string())?;
     let cfg = fill_run(out, &header);
     let d0 = cfg.sample.diameter;
@@ -531,8 +532,8 @@ fn set_fractal(out: &mut SimulationSummary, f: &FractalFit) {
 }
 
 /// The `*.h5` files of a folder (not its subfolders, not hidden files), sorted by name.
-pub fn simulation_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
-    let rd = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+pub fn simulation_files(dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    let rd = std::fs::read_dir(dir).map_err(|e| Error::input(format!("{}: {e}", dir.display())))?;
     let mut files: Vec<PathBuf> = rd
         .filter_map(|e| e.ok())
         .map(|e| e.path())
@@ -549,7 +550,7 @@ pub fn simulation_files(dir: &Path) -> Result<Vec<PathBuf>, String> {
 }
 
 /// Summaries of every `*.h5` of `dir`, sorted by file name.
-pub fn summarize_dir(dir: &Path) -> Result<Vec<SimulationSummary>, String> {
+pub fn summarize_dir(dir: &Path) -> Result<Vec<SimulationSummary>, Error> {
     Ok(simulation_files(dir)?
         .iter()
         .map(|p| summarize_file(p))

@@ -27,6 +27,7 @@ pub use runner::{
 pub use spec::{CampaignSpec, SpecError};
 pub use status::{campaign_status, checkpoint_stage, SimState, SimStatus, StageInProgress};
 
+use crate::error::Error;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
@@ -41,14 +42,14 @@ pub fn default_out(c: &Campaign) -> PathBuf {
 
 /// The simulation of `c` that `sel` names: its index in expansion order (as `validate` lists
 /// them, from 0) or its name.
-pub fn select_simulation(c: &Campaign, sel: &str) -> Result<usize, String> {
+pub fn select_simulation(c: &Campaign, sel: &str) -> Result<usize, Error> {
     let n = c.simulations.len();
     if let Some(i) = c.simulations.iter().position(|s| s.name == sel) {
         return Ok(i);
     }
     match sel.parse::<usize>() {
         Ok(i) if i < n => Ok(i),
-        _ => Err(format!(
+        _ => Err(Error::input(format!(
             "--sim {sel}: campaign {} has {n} simulations: give an index 0..={} or a name \
              (`dembreak validate` lists them), e.g. {}",
             c.name,
@@ -59,7 +60,7 @@ pub fn select_simulation(c: &Campaign, sel: &str) -> Result<usize, String> {
                 .map(|s| s.name.as_str())
                 .collect::<Vec<_>>()
                 .join(", ")
-        )),
+        ))),
     }
 }
 

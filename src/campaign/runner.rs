@@ -34,6 +34,7 @@
 
 use super::expand::{Campaign, SimSpec};
 use super::progress::{Outcome, Progress};
+use crate::error::Error;
 use crate::io::{self, RunInfo, SeriesRow, SimulationFile, Status};
 use crate::oedometer::snapshot::{series_row, snapshot};
 use crate::oedometer::{SceneConfig, Simulation, StageRecord, StopReason};
@@ -114,10 +115,11 @@ impl Manifest {
     }
 
     /// Reads `<dir>/manifest.json`.
-    pub fn read(dir: &Path) -> Result<Self, String> {
+    pub fn read(dir: &Path) -> Result<Self, Error> {
         let p = dir.join(MANIFEST);
-        let text = fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+        let text =
+            fs::read_to_string(&p).map_err(|e| Error::input(format!("{}: {e}", p.display())))?;
+        serde_json::from_str(&text).map_err(|e| Error::input(format!("{}: {e}", p.display())))
     }
 }
 
@@ -220,14 +222,14 @@ pub fn lock_holder(dir: &Path) -> Option<u32> {
 impl FolderLock {
     /// Takes the lock of `dir` (which must exist); refused while another live dembreak
     /// process holds it. A stale lock (its process is gone, e.g. killed) is taken over.
-    pub fn acquire(dir: &Path) -> Result<Self, String> {
+    pub fn acquire(dir: &Path) -> Result<Self, Error> {
         if let Some(pid) = lock_holder(dir) {
-            return Err(format!(
+            return Err(Error::input(format!(
                 "{}: another dembreak process (pid {pid}) is running this campaign; wait for \
                  it or stop it (if it is not dembreak, delete {})",
                 dir.display(),
                 dir.join(LOCK).display()
-            ));
+            )));
         }
         let path = dir.join(LOCK);
         crate::io_util::write_atomic(&path, format!("{}\n", std::process::id()).as_bytes())?;
@@ -270,19 +272,19 @@ impl SimLock {
     /// another process holds it (`holder`: its `host pid`, or `?`). A busy lock is tried a
     /// few times over 0.2 s, so that a reader's brief shared lock ([`sim_lock_holder`]) is
     /// not taken for a running simulation.
-    pub fn try_acquire(dir: &Path, name: &str) -> Result<Result<Self, String>, String> {
+    pub fn try_acquire(dir: &Path, name: &str) -> Result<Result<Self, String>, Error> {
         use std::io::{Seek, Write};
         let path = sim_lock_path(dir, name);
         let locks = dir.join(LOCKS_DIR);
         fs::create_dir_all(&locks)
-            .map_err(|e| format!("{}: cannot create: {e}", locks.display()))?;
+            .map_err(|e| Error::input(format!("{}: cannot create: {e}", locks.display())))?;
         let mut file = fs::OpenOptions::new()
             .read(true)
             .write(true)
             .create(true)
             .truncate(false)
             .open(&path)
-            .map_err(|e| format!("{}: cannot open: {e}", path.display()))?;
+            .map_err(|e| Error::input(format!("{}: cannot open: {e}", path.display())))?;
         for attempt in 0..5 {
             match file.try_lock() {
                 Ok(()) => {
@@ -292,7 +294,7 @@ impl SimLock {
                         .and_then(|()| file.rewind())
                         .and_then(|()| file.write_all(text.as_bytes()))
                         .and_then(|()| file.flush());
-                    w.map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+                    w.map_err(|e| Error::input(format!("{}: cannot write: {e}", path.display())))?;
                     return Ok(Ok(Self { _file: file }));
                 }
                 Err(fs::TryLockError::WouldBlock) if attempt < 4 => {
@@ -300,11 +302,11 @@ impl SimLock {
                 }
                 Err(fs::TryLockError::WouldBlock) => break,
                 Err(fs::TryLockError::Error(e)) => {
-                    return Err(format!(
+                    return Err(Error::input(format!(
                         "{}: cannot lock: {e} (the folder must be on a file system with \
                          locks, e.g. local, NFSv4, or Lustre mounted with flock)",
                         path.display()
-                    ))
+                    )))
                 }
             }
         }
@@ -346,10 +348,10 @@ pub fn sim_paths(dir: &Path, name: &str) -> (PathBuf, PathBuf) {
 
 /// Removes every file of simulation `name` in `dir` (main file, side folder, checkpoint and
 /// their temporaries).
-fn remove_sim_files(dir: &Path, name: &str) -> Result<(), String> {
+fn remove_sim_files(dir: &Path, name: &str) -> Result<(), Error> {
     let (h5, ck) = sim_paths(dir, name);
     let side = dir.join(format!("{name}.h5.d"));
-    let rm = |p: &Path| -> Result<(), String> {
+    let rm = |p: &Path| -> Result<(), Error> {
         let r = if p.is_dir() {
             fs::remove_dir_all(p)
         } else if p.exists() {
@@ -357,7 +359,7 @@ fn remove_sim_files(dir: &Path, name: &str) -> Result<(), String> {
         } else {
             Ok(())
         };
-        r.map_err(|e| format!("{}: cannot remove: {e}", p.display()))
+        r.map_err(|e| Error::input(format!("{}: cannot remove: {e}", p.display())))
     };
     rm(&h5)?;
     rm(&io::vtkhdf::vtkhdf_path(&h5))?;
@@ -407,7 +409,7 @@ fn run_info(name: &str, scene: &SceneConfig) -> RunInfo {
 
 /// Writes the ParaView file (`<name>.vtkhdf`, [`io::vtkhdf`]) of the finished simulation file
 /// `h5`, when it has snapshots with particle arrays (otherwise there is nothing to show).
-pub fn export_paraview(h5: &Path) -> Result<(), String> {
+pub fn export_paraview(h5: &Path) -> Result<(), Error> {
     let header = io::read_header(h5).map_err(|e| e.to_string())?;
     let particles = serde_yaml::from_str::<SceneConfig>(&header.info.config_yaml)
         .map(|c| c.output.particles)
@@ -417,23 +419,23 @@ pub fn export_paraview(h5: &Path) -> Result<(), String> {
     }
     io::vtkhdf::export(h5)
         .map(|_| ())
-        .map_err(|e| format!("ParaView file: {e}"))
+        .map_err(|e| Error::input(format!("ParaView file: {e}")))
 }
 
 /// Writes `bytes` to `path` (atomically, see [`crate::io_util::write_atomic_shared`]) unless
 /// the file already holds exactly them.
-fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), String> {
+fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     if fs::read(path).is_ok_and(|b| b == bytes) {
         return Ok(());
     }
-    crate::io_util::write_atomic_shared(path, bytes)
+    Ok(crate::io_util::write_atomic_shared(path, bytes)?)
 }
 
-fn remove_if_exists(p: &Path) -> Result<(), String> {
+fn remove_if_exists(p: &Path) -> Result<(), Error> {
     match fs::remove_file(p) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(format!("{}: cannot remove: {e}", p.display())),
+        Err(e) => Err(Error::input(format!("{}: cannot remove: {e}", p.display()))),
     }
 }
 
@@ -443,7 +445,7 @@ fn remove_if_exists(p: &Path) -> Result<(), String> {
 pub fn finished_outcome(
     dir: &Path,
     name: &str,
-) -> Result<Option<(Outcome, Option<SeriesRow>)>, String> {
+) -> Result<Option<(Outcome, Option<SeriesRow>)>, Error> {
     let (h5, ck) = sim_paths(dir, name);
     if !h5.exists() {
         return Ok(None);
@@ -481,7 +483,7 @@ pub fn run_simulation(
     match run_inner(name, scene, out, progress) {
         Ok(r) => r,
         Err(e) => {
-            let outcome = Outcome::Error(e);
+            let outcome = Outcome::Error(e.to_string());
             progress.finish(name, &outcome, None);
             SimResult {
                 name: name.into(),
@@ -497,7 +499,7 @@ fn run_inner(
     scene: &SceneConfig,
     out: Option<&Path>,
     progress: &dyn Progress,
-) -> Result<SimResult, String> {
+) -> Result<SimResult, Error> {
     let ckpt = out.map(|d| sim_paths(d, name).1);
     let info = run_info(name, scene);
     let mut run = match resumable(ckpt.as_deref(), scene)? {
@@ -517,12 +519,15 @@ fn run_inner(
 
 /// The simulation a checkpoint at `ckpt` continues, if there is one of the same scene (or
 /// of the same scene under other stop limits: an extended campaign).
-fn resumable(ckpt: Option<&Path>, scene: &SceneConfig) -> Result<Option<Simulation>, String> {
+fn resumable(ckpt: Option<&Path>, scene: &SceneConfig) -> Result<Option<Simulation>, Error> {
     let Some(ck) = ckpt.filter(|c| c.exists()) else {
         return Ok(None);
     };
-    let mut sim = Simulation::load_checkpoint(ck)
-        .map_err(|e| format!("cannot resume from the checkpoint: {e} (use --restart)"))?;
+    let mut sim = Simulation::load_checkpoint(ck).map_err(|e| {
+        Error::input(format!(
+            "cannot resume from the checkpoint: {e} (use --restart)"
+        ))
+    })?;
     if sim.config == *scene {
         return Ok(Some(sim));
     }
@@ -574,7 +579,7 @@ impl<'a> Run<'a> {
         progress: &'a dyn Progress,
         info: &RunInfo,
         sim: Simulation,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, Error> {
         progress.start(name, scene.stop.max_stress, Some(&sim));
         let mut file = match out {
             Some(d) => Some(match SimulationFile::open_existing(&sim_paths(d, name).0) {
@@ -616,7 +621,7 @@ impl<'a> Run<'a> {
         ckpt: Option<PathBuf>,
         progress: &'a dyn Progress,
         info: &RunInfo,
-    ) -> Result<Result<Self, SimResult>, String> {
+    ) -> Result<Result<Self, SimResult>, Error> {
         progress.start(name, scene.stop.max_stress, None);
         let mut file = match out {
             Some(d) => Some(SimulationFile::create(d, info.clone()).map_err(e2s)?),
@@ -667,7 +672,7 @@ impl<'a> Run<'a> {
     /// Runs one stage (checkpointing between its breakage rounds at most every
     /// [`MID_STAGE_CHECKPOINT_S`]) and writes its output; a stage that fails gives the
     /// failed result.
-    fn stage(&mut self) -> Result<Option<SimResult>, String> {
+    fn stage(&mut self) -> Result<Option<SimResult>, Error> {
         // Keep the state before the stage when it has no snapshot yet, so that a failure
         // still leaves a snapshot of the last good stage.
         let before = (self.file.is_some() && self.live && self.sim.series.len() != self.snap_len)
@@ -693,7 +698,7 @@ impl<'a> Run<'a> {
             self.sim.run_stage_with(&mut between_rounds).cloned()
         };
         if let Some(e) = ck_error {
-            return Err(format!("mid-stage checkpoint: {e}"));
+            return Err(Error::input(format!("mid-stage checkpoint: {e}")));
         }
         self.live = true;
         match rec {
@@ -707,7 +712,7 @@ impl<'a> Run<'a> {
 
     /// After stage `r` (begun at snapshot level `prev_level`): the snapshot if due, the main file with the whole series, then the
     /// checkpoint (this order is what makes a kill at any moment resumable).
-    fn stage_output(&mut self, r: &StageRecord, prev_level: u64) -> Result<(), String> {
+    fn stage_output(&mut self, r: &StageRecord, prev_level: u64) -> Result<(), Error> {
         self.progress.stage(self.name, r, &self.sim);
         let done = self.sim.is_done();
         let Some(f) = &mut self.file else {
@@ -741,7 +746,7 @@ impl<'a> Run<'a> {
 
     /// A failed stage: the snapshot of the state before it (if it had none), the file marked
     /// failed and consolidated, the checkpoint removed.
-    fn failed(&mut self, before: Option<&Simulation>) -> Result<SimResult, String> {
+    fn failed(&mut self, before: Option<&Simulation>) -> Result<SimResult, Error> {
         let msg = match &self.sim.stop {
             Some(StopReason::Failed(m)) => m.clone(),
             other => format!("stage failed ({other:?})"),
@@ -771,7 +776,7 @@ impl<'a> Run<'a> {
 
     /// The end of a finished run: the file consolidated, its ParaView file written, the
     /// checkpoint removed.
-    fn finish(self) -> Result<SimResult, String> {
+    fn finish(self) -> Result<SimResult, Error> {
         if let Some(f) = self.file {
             let h5 = f.consolidate().map_err(e2s)?;
             export_paraview(&h5)?;
@@ -845,7 +850,7 @@ pub fn difference_outside_stop(a: &SceneConfig, b: &SceneConfig) -> Option<Strin
 
 /// Checks that campaign `new` extends the campaign `old` stored in a folder: the same
 /// simulations in the same order, whose scenes differ at most in their stop limits.
-pub fn check_extension(old: &Campaign, new: &Campaign) -> Result<(), String> {
+pub fn check_extension(old: &Campaign, new: &Campaign) -> Result<(), Error> {
     let names = |c: &Campaign| {
         c.simulations
             .iter()
@@ -853,20 +858,20 @@ pub fn check_extension(old: &Campaign, new: &Campaign) -> Result<(), String> {
             .collect::<Vec<_>>()
     };
     if old.name != new.name || names(old) != names(new) {
-        return Err(format!(
+        return Err(Error::input(format!(
             "--extend: {} does not have the same simulations as the folder's campaign {} \
              (only the stop limits may change)",
             new.file.display(),
             old.name
-        ));
+        )));
     }
     for (a, b) in old.simulations.iter().zip(&new.simulations) {
         if let Some(d) = difference_outside_stop(&a.scene, &b.scene) {
-            return Err(format!(
+            return Err(Error::input(format!(
                 "--extend: simulation {} differs in {d}; only the stop limits (stop.*) may \
                  change when a campaign is extended",
                 a.name
-            ));
+            )));
         }
     }
     Ok(())
@@ -881,7 +886,7 @@ pub fn check_folder(
     out: &Path,
     restart: bool,
     extend: bool,
-) -> Result<Option<Manifest>, String> {
+) -> Result<Option<Manifest>, Error> {
     if !out.join(MANIFEST).exists() {
         return Ok(None);
     }
@@ -890,14 +895,14 @@ pub fn check_folder(
     })?;
     if old.hash != c.hash() && extend && !restart {
         let (stored, _) = Campaign::load(&out.join(CAMPAIGN_COPY))
-            .map_err(|e| format!("--extend: the folder's campaign: {e}"))?;
+            .map_err(|e| Error::input(format!("--extend: the folder's campaign: {e}")))?;
         check_extension(&stored, c)?;
         return Ok(Some(old));
     }
     if old.hash != c.hash() && !restart {
         let only_stop = Campaign::load(&out.join(CAMPAIGN_COPY))
             .is_ok_and(|(stored, _)| check_extension(&stored, c).is_ok());
-        return Err(format!(
+        return Err(Error::input(format!(
             "{}: holds results of a different campaign ({} with hash {}; {} has hash {}): \
              refusing to mix them. Use --restart to discard those results, or --out to choose \
              another folder{}",
@@ -912,7 +917,7 @@ pub fn check_folder(
             } else {
                 ""
             }
-        ));
+        )));
     }
     Ok(Some(old))
 }
@@ -934,16 +939,16 @@ pub fn run_campaign(
     source_text: &str,
     opts: &RunOptions,
     progress: &dyn Progress,
-) -> Result<RunSummary, String> {
+) -> Result<RunSummary, Error> {
     let out = &opts.out;
     let n = c.simulations.len();
     if let Some(i) = opts.only {
         if i >= n {
-            return Err(format!(
+            return Err(Error::input(format!(
                 "simulation index {i}: the campaign {} has {n} simulations (0..={})",
                 c.name,
                 n.saturating_sub(1)
-            ));
+            )));
         }
         if opts.restart {
             return Err(
@@ -962,7 +967,8 @@ pub fn run_campaign(
     } else {
         Vec::new()
     };
-    fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
+    fs::create_dir_all(out)
+        .map_err(|e| Error::input(format!("{}: cannot create: {e}", out.display())))?;
     // A whole-campaign run holds the folder (one machine); a run of one simulation only
     // holds that simulation's lock, beside the others.
     let _lock = match opts.only {
@@ -976,10 +982,10 @@ pub fn run_campaign(
         }
         for n in &names {
             if let Err(holder) = SimLock::try_acquire(out, n)? {
-                return Err(format!(
+                return Err(Error::input(format!(
                     "--restart: simulation {n} is being run by another process ({holder}); \
                      stop it first"
-                ));
+                )));
             }
             remove_sim_files(out, n)?;
         }
@@ -1048,7 +1054,7 @@ pub fn run_campaign(
             .map(|w| {
                 let per = threads / workers + usize::from(w < threads % workers);
                 let (todo, next, results, locks) = (&todo, &next, &results, &locks);
-                scope.spawn(move || -> Result<(), String> {
+                scope.spawn(move || -> Result<(), Error> {
                     let pool = rayon::ThreadPoolBuilder::new()
                         .num_threads(per)
                         .thread_name(move |k| format!("dembreak-w{w}-{k}"))

@@ -12,6 +12,7 @@
 
 use super::expand::Campaign;
 use super::runner::{check_folder, Manifest, CAMPAIGN_COPY, MANIFEST};
+use crate::error::{Error, InvalidFlag};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -79,7 +80,7 @@ pub fn valid_time(t: &str) -> bool {
 
 impl SlurmOptions {
     /// Checks every field; the error names the option, the value and what is allowed.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InvalidFlag> {
         if let Some(p) = &self.partition {
             let ok = !p.is_empty()
                 && p.split(',').all(|x| {
@@ -88,51 +89,64 @@ impl SlurmOptions {
                             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
                 });
             if !ok {
-                return Err(format!(
-                    "--partition {p:?}: a partition name (letters, digits, _, -, .), or several \
-                     separated by commas"
+                return Err(InvalidFlag::new(
+                    "--partition",
+                    format!("{p:?}"),
+                    "a partition name (letters, digits, _, -, .), or several \
+                     separated by commas",
                 ));
             }
         }
         if let Some(t) = &self.time {
             if !valid_time(t) {
-                return Err(format!(
-                    "--time {t:?}: a Slurm time limit: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or \
-                     D-HH:MM:SS"
+                return Err(InvalidFlag::new(
+                    "--time",
+                    format!("{t:?}"),
+                    "a Slurm time limit: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM or \
+                     D-HH:MM:SS",
                 ));
             }
         }
         if self.cpus_per_task == 0 {
-            return Err("--cpus-per-task 0: must be >= 1".into());
+            return Err(InvalidFlag::new("--cpus-per-task", 0, "must be >= 1"));
         }
         if let Some(m) = &self.mem {
             let digits = m.trim_end_matches(['K', 'M', 'G', 'T']);
             if !all_digits(digits) || m.len() > digits.len() + 1 {
-                return Err(format!(
-                    "--mem {m:?}: an integer with an optional unit K, M, G or T (e.g. 4G, 500M)"
+                return Err(InvalidFlag::new(
+                    "--mem",
+                    format!("{m:?}"),
+                    "an integer with an optional unit K, M, G or T (e.g. 4G, 500M)",
                 ));
             }
         }
         if self.max_running == Some(0) {
-            return Err("--max-running 0: must be >= 1".into());
+            return Err(InvalidFlag::new("--max-running", 0, "must be >= 1"));
         }
         if let Some(j) = &self.job_name {
             if j.is_empty() || j.chars().any(|c| c.is_whitespace() || c.is_control()) {
-                return Err(format!("--job-name {j:?}: a non-empty name without spaces"));
+                return Err(InvalidFlag::new(
+                    "--job-name",
+                    format!("{j:?}"),
+                    "a non-empty name without spaces",
+                ));
             }
         }
         for x in &self.extra {
             if !x.starts_with("--") || x.contains('\n') {
-                return Err(format!(
-                    "--sbatch {x:?}: one sbatch option starting with -- (e.g. --account=proj)"
+                return Err(InvalidFlag::new(
+                    "--sbatch",
+                    format!("{x:?}"),
+                    "one sbatch option starting with -- (e.g. --account=proj)",
                 ));
             }
         }
         if let Some(d) = &self.dembreak {
             if !d.is_absolute() {
-                return Err(format!(
-                    "--dembreak {}: must be an absolute path (the compute nodes run it)",
-                    d.display()
+                return Err(InvalidFlag::new(
+                    "--dembreak",
+                    d.display(),
+                    "must be an absolute path (the compute nodes run it)",
                 ));
             }
         }
@@ -228,18 +242,20 @@ pub struct SlurmJob {
 /// another campaign is refused), writes `DIR/campaign.yaml`, `DIR/manifest.json`,
 /// `DIR/slurm-logs/` and the script `DIR/<name>.sbatch`, and says what it wrote (the command
 /// line renders how to submit, watch and resubmit).
-pub fn write_job(file: &Path, out: &Path, o: &SlurmOptions) -> Result<SlurmJob, String> {
+pub fn write_job(file: &Path, out: &Path, o: &SlurmOptions) -> Result<SlurmJob, Error> {
     o.validate()?;
     let (c, text) = Campaign::load(file).map_err(|e| e.to_string())?;
     check_folder(&c, out, false, false)?;
     std::fs::create_dir_all(out.join("slurm-logs"))
-        .map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
+        .map_err(|e| Error::input(format!("{}: cannot create: {e}", out.display())))?;
     let out = out
         .canonicalize()
-        .map_err(|e| format!("{}: {e}", out.display()))?;
+        .map_err(|e| Error::input(format!("{}: {e}", out.display())))?;
     let exe = match &o.dembreak {
         Some(p) => p.clone(),
-        None => std::env::current_exe().map_err(|e| format!("current executable: {e}"))?,
+        None => {
+            std::env::current_exe().map_err(|e| Error::input(format!("current executable: {e}")))?
+        }
     };
     let manifest = serde_json::to_string_pretty(&Manifest::of(&c)).map_err(|e| e.to_string())?;
     crate::io_util::write_atomic_shared(&out.join(CAMPAIGN_COPY), text.as_bytes())?;
@@ -300,7 +316,8 @@ mod tests {
         ];
         for (o, n) in bad.iter().zip(names) {
             let e = o.validate().unwrap_err();
-            assert!(e.starts_with(n), "{e}");
+            assert_eq!(e.flag, n, "{e}");
+            assert!(e.to_string().starts_with(n), "{e}");
         }
         assert!(SlurmOptions {
             mem: Some("4G".into()),

@@ -2,6 +2,7 @@
 //! them (`dembreak status DIR`).
 
 use super::runner::{sim_lock_holder, sim_paths, Manifest};
+use crate::error::Error;
 use crate::io::{self, Status};
 use crate::oedometer::Simulation;
 use std::fmt;
@@ -140,7 +141,7 @@ impl fmt::Display for SimStatus {
 }
 
 /// The status of every simulation listed in `<dir>/manifest.json`.
-pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, String> {
+pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, Error> {
     let m = Manifest::read(dir)?;
     let mut out = Vec::new();
     for s in &m.simulations {
@@ -181,7 +182,7 @@ pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, String> {
             if unfinished && ck.exists() {
                 match checkpoint_stage(&ck) {
                     Ok(p) => st.in_stage = p,
-                    Err(e) => st.checkpoint_error = Some(e),
+                    Err(e) => st.checkpoint_error = Some(e.to_string()),
                 }
             }
         }
@@ -192,7 +193,7 @@ pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, String> {
 
 /// The stage in progress saved in the checkpoint file `ck`, if it was written inside a stage
 /// (None: written between two stages). Reads the file only.
-pub fn checkpoint_stage(ck: &Path) -> Result<Option<StageInProgress>, String> {
+pub fn checkpoint_stage(ck: &Path) -> Result<Option<StageInProgress>, Error> {
     let sim = Simulation::load_checkpoint(ck)?;
     Ok(sim.stage.as_ref().map(|p| StageInProgress {
         target: sim.target,

@@ -330,8 +330,22 @@ fn read_series_group(file: &File) -> hdf5::Result<Vec<SeriesRow>> {
         .collect())
 }
 
+/// Two arrays of a snapshot that must have one row per item but do not.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{array} has {rows} rows, {reference} has {reference_rows}")]
+pub struct RowMismatch {
+    /// The array (`particles/radius`).
+    pub array: String,
+    /// Its rows.
+    pub rows: usize,
+    /// The array that sets the count (`particles/id`).
+    pub reference: &'static str,
+    /// Its rows.
+    pub reference_rows: usize,
+}
+
 /// Checks that the arrays of a snapshot have consistent lengths.
-fn validate_snapshot(s: &Snapshot) -> std::result::Result<(), String> {
+fn validate_snapshot(s: &Snapshot) -> std::result::Result<(), RowMismatch> {
     let p = &s.particles;
     let n = p.id.len();
     let lens = [
@@ -347,9 +361,12 @@ fn validate_snapshot(s: &Snapshot) -> std::result::Result<(), String> {
     ];
     for (name, len) in lens {
         if len != n {
-            return Err(format!(
-                "particles/{name} has {len} rows, particles/id has {n}"
-            ));
+            return Err(RowMismatch {
+                array: format!("particles/{name}"),
+                rows: len,
+                reference: "particles/id",
+                reference_rows: n,
+            });
         }
     }
     let c = &s.contacts;
@@ -360,9 +377,12 @@ fn validate_snapshot(s: &Snapshot) -> std::result::Result<(), String> {
         ("overlap", c.overlap.len()),
     ] {
         if len != m {
-            return Err(format!(
-                "contacts/{name} has {len} rows, contacts/pair has {m}"
-            ));
+            return Err(RowMismatch {
+                array: format!("contacts/{name}"),
+                rows: len,
+                reference: "contacts/pair",
+                reference_rows: m,
+            });
         }
     }
     let z = &s.sizes;
@@ -375,9 +395,12 @@ fn validate_snapshot(s: &Snapshot) -> std::result::Result<(), String> {
         ("mean_strength", z.mean_strength.len()),
     ] {
         if len != k {
-            return Err(format!(
-                "sizes/{name} has {len} rows, sizes/diameter has {k}"
-            ));
+            return Err(RowMismatch {
+                array: format!("sizes/{name}"),
+                rows: len,
+                reference: "sizes/diameter",
+                reference_rows: k,
+            });
         }
     }
     Ok(())
@@ -469,7 +492,7 @@ fn read_snapshot_group(g: &Group) -> hdf5::Result<Snapshot> {
         contacts,
         sizes,
     };
-    validate_snapshot(&s)?;
+    validate_snapshot(&s).map_err(|e| hdf5::Error::from(e.to_string()))?;
     Ok(s)
 }
 
@@ -758,7 +781,7 @@ impl SimulationFile {
     /// [`SimulationFile::write_main`], so that it links to the new snapshot.
     pub fn write_snapshot(&mut self, s: &Snapshot) -> Result<()> {
         let dest = self.snapshot_path(s.index);
-        validate_snapshot(s).map_err(|e| OutputError::new(&dest, e))?;
+        validate_snapshot(s).map_err(|e| OutputError::new(&dest, e.to_string()))?;
         let side = self.side_dir();
         fs::create_dir_all(&side).at(&side, "creating the side folder")?;
         write_atomic(&tmp_name(&dest), &dest, |file| {

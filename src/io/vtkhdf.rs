@@ -22,6 +22,7 @@
 //! what the HDF5 file references, so for a killed run it holds every finished snapshot.
 
 use super::{read_header, read_snapshot, wall_index_of, OutputError, Result, Snapshot};
+use crate::error::Error;
 use crate::oedometer::SceneConfig;
 use hdf5::types::FixedAscii;
 use hdf5::{File, Group, H5Type};
@@ -486,15 +487,18 @@ pub struct ExportReport {
 /// `dembreak export DIR`: writes the ParaView file of every `*.h5` simulation file of `DIR`
 /// (a campaign folder or a `dembreak sim --out` folder). A folder without simulation files is
 /// an error; a file that fails is listed in the report and the others are still written.
-pub fn export_folder(dir: &Path) -> std::result::Result<ExportReport, String> {
+pub fn export_folder(dir: &Path) -> std::result::Result<ExportReport, Error> {
     let mut files: Vec<PathBuf> = fs::read_dir(dir)
-        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .map_err(|e| Error::input(format!("{}: {e}", dir.display())))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "h5"))
         .collect();
     files.sort();
     if files.is_empty() {
-        return Err(format!("{}: no simulation files (*.h5)", dir.display()));
+        return Err(Error::input(format!(
+            "{}: no simulation files (*.h5)",
+            dir.display()
+        )));
     }
     let mut report = ExportReport::default();
     for h5 in &files {

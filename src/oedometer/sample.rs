@@ -4,6 +4,7 @@
 use super::config::SceneConfig;
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::Material;
+use crate::error::Error;
 use crate::geometry::Wall;
 use crate::math::Vec3;
 use crate::pipeline::World;
@@ -37,7 +38,7 @@ pub fn random_insertion(
     rc: f64,
     height: f64,
     seed: u64,
-) -> Result<Vec<Vec3>, String> {
+) -> Result<Vec<Vec3>, Error> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_5a3d_1e00);
     let cell = 2.0 * r;
     let nx = ((2.0 * rc) / cell).ceil() as usize + 1;
@@ -53,17 +54,19 @@ pub fn random_insertion(
     let mut pts: Vec<Vec3> = Vec::with_capacity(n);
     let ri = rc - r;
     if ri <= 0.0 || height <= 2.0 * r {
-        return Err("sample does not fit in the insertion cylinder".into());
+        return Err(Error::input(
+            "sample does not fit in the insertion cylinder",
+        ));
     }
     let max_tries = 2000 * n as u64 + 10_000;
     let mut tries = 0u64;
     while pts.len() < n {
         tries += 1;
         if tries > max_tries {
-            return Err(format!(
+            return Err(Error::input(format!(
                 "random insertion placed only {} of {n} spheres: lower sample.insertion_solid_fraction",
                 pts.len()
-            ));
+            )));
         }
         let x = rng.gen_range(-ri..ri);
         let y = rng.gen_range(-ri..ri);
@@ -116,7 +119,7 @@ pub fn platen_gap(w: &World) -> f64 {
 ///
 /// Prepares the sample of `cfg` (strengths are not assigned here) and returns the world with
 /// the loading material and numerics in place.
-pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
+pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), Error> {
     cfg.validate()?;
     let s = &cfg.sample;
     let r = 0.5 * s.diameter;
@@ -138,7 +141,7 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
     let ps: Vec<NewParticle> = pts.iter().map(|&p| NewParticle::at_rest(p, r)).collect();
     world.add_particles(&ps);
     world.sort_spatially();
-    world.compute_forces().map_err(|e| e.to_string())?;
+    world.compute_forces()?;
     let speed = s.prep_platen_speed;
     let mut steps = 0u64;
     // Compression at `prep_platen_speed` to the target height, or until the sample jams
@@ -157,7 +160,7 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
             world.walls[WALL_TOP].velocity = [0.0; 3];
             world
                 .run(2000)
-                .map_err(|e| format!("sample preparation: {e}"))?;
+                .map_err(|e| Error::from(e).context("sample preparation"))?;
             steps += 2000;
             if sigma_top(&world).min(-world.walls[WALL_BOTTOM].force[2] / area) >= 0.5 * smax {
                 break;
@@ -170,12 +173,12 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
                 let v = speed.min((gap - h_target) / w.dt).max(0.0);
                 w.walls[WALL_TOP].velocity = [0.0, 0.0, -v];
             })
-            .map_err(|e| format!("sample preparation: {e}"))?;
+            .map_err(|e| Error::from(e).context("sample preparation"))?;
         steps += chunk;
         if steps > 20_000_000 {
-            return Err(format!(
+            return Err(Error::failed(format!(
                 "sample preparation: the platen did not reach the target height in {steps} steps"
-            ));
+            )));
         }
     }
     world.walls[WALL_TOP].velocity = [0.0; 3];
@@ -184,7 +187,7 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
     while held < s.prep_hold_steps {
         world
             .run(500)
-            .map_err(|e| format!("sample preparation: {e}"))?;
+            .map_err(|e| Error::from(e).context("sample preparation"))?;
         held += 500;
         let ke = world.particles.kinetic_energy();
         // At rest when the kinetic energy per grain is below 1e-12 J (speeds ~ 1e-4 m/s).
@@ -209,7 +212,7 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
                 };
                 w.walls[WALL_TOP].velocity = [0.0, 0.0, -v.max(-speed)];
             })
-            .map_err(|e| format!("sample preparation: {e}"))?;
+            .map_err(|e| Error::from(e).context("sample preparation"))?;
         relax += 100;
     }
     steps += relax;
@@ -222,6 +225,6 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), String> {
     };
     world.set_material(cfg.material.clone())?;
     world.set_params(cfg.numerics.integration())?;
-    world.compute_forces().map_err(|e| e.to_string())?;
+    world.compute_forces()?;
     Ok((world, report))
 }

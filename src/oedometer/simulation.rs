@@ -16,7 +16,7 @@ use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain
 use crate::breakage::inherit::inherited_overlaps;
 use crate::breakage::{principal_stresses, WeibullStrength};
 use crate::dynamics::particles::NewParticle;
-use crate::error::InvalidValue;
+use crate::error::{CheckpointError, Error, InvalidValue};
 use crate::geometry::volume::{solid_volume, SolidVolume};
 use crate::pipeline::world::SiblingRelease;
 use crate::pipeline::{StepError, World, WorldState};
@@ -188,12 +188,20 @@ pub struct Checkpoint {
     pub stage: Option<StageProgress>,
 }
 
-/// First bytes of a checkpoint file of the current layout (version 4: the release's
-/// `cap_basis` in the configuration).
-const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT04";
-/// First bytes of the layout before it (version 3: stage records with the net and nominal
-/// void ratios and the equilibrium flag, the fines inertia scaling, the paper release mode),
-/// no longer read.
+/// First bytes of a checkpoint file of the current layout (version 5: the layout-4 content,
+/// [`Checkpoint`], encoded with postcard 1 instead of bincode 1, which is no longer
+/// maintained).
+///
+/// A checkpoint file is the 8-byte magic of its layout, then the encoding of [`Checkpoint`]
+/// and nothing after it. Layout 5 is postcard 1 (varint integers and lengths, f64 as its 8
+/// little-endian bytes: every float comes back bit for bit, NaN payloads included).
+const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT05";
+/// First bytes of layout 4 (the release's `cap_basis` in the configuration): the same
+/// [`Checkpoint`] encoded with bincode 1 (fixed-width little-endian integers), still read so
+/// that runs checkpointed by the binary before layout 5 continue; never written.
+const CHECKPOINT_MAGIC_V4: &[u8; 8] = b"DBCKPT04";
+/// First bytes of layout 3 (stage records with the net and nominal void ratios and the
+/// equilibrium flag, the fines inertia scaling, the paper release mode), no longer read.
 const CHECKPOINT_MAGIC_V3: &[u8; 8] = b"DBCKPT03";
 /// First bytes of layout 2, no longer read.
 const CHECKPOINT_MAGIC_V2: &[u8; 8] = b"DBCKPT02";
@@ -231,7 +239,7 @@ fn area(cfg: &SceneConfig) -> f64 {
 
 impl Simulation {
     /// Prepares the sample and assigns the strengths; loading starts at the first `run_stage`.
-    pub fn new(config: SceneConfig) -> Result<Self, String> {
+    pub fn new(config: SceneConfig) -> Result<Self, Error> {
         let t0 = Instant::now();
         let (mut world, prep) = sample::prepare(&config)?;
         let weibull = strength_distribution(&config)?;
@@ -279,7 +287,7 @@ impl Simulation {
     }
 
     /// A simulation continuing from a checkpoint.
-    pub fn from_checkpoint(c: Checkpoint) -> Result<Self, String> {
+    pub fn from_checkpoint(c: Checkpoint) -> Result<Self, InvalidValue> {
         let weibull = strength_distribution(&c.config)?;
         Ok(Self {
             world: World::from_state(c.world)?,
@@ -298,36 +306,29 @@ impl Simulation {
     }
 
     /// Writes the checkpoint to `path` atomically (temporary file, fsync, rename): the
-    /// 8-byte header `DBCKPT03`, then the bincode encoding of [`Checkpoint`].
-    pub fn save_checkpoint(&self, path: &std::path::Path) -> Result<(), String> {
-        let mut bytes = CHECKPOINT_MAGIC.to_vec();
-        bincode::serialize_into(&mut bytes, &self.checkpoint()).map_err(|e| e.to_string())?;
-        crate::io_util::write_atomic(path, &bytes)
+    /// 8-byte header `DBCKPT05`, then the postcard encoding of [`Checkpoint`] (layout 5).
+    pub fn save_checkpoint(&self, path: &std::path::Path) -> Result<(), Error> {
+        let bytes =
+            postcard::to_extend(&self.checkpoint(), CHECKPOINT_MAGIC.to_vec()).map_err(|e| {
+                Error::Checkpoint {
+                    path: path.to_path_buf(),
+                    source: CheckpointError::Encode(e),
+                }
+            })?;
+        Ok(crate::io_util::write_atomic(path, &bytes)?)
     }
 
-    /// Reads a checkpoint written by [`Simulation::save_checkpoint`]. A checkpoint of an
-    /// earlier layout is refused with a message that says so: its stages hold the void
-    /// ratio of another definition, and a run continued from it would mix the two.
-    pub fn load_checkpoint(path: &std::path::Path) -> Result<Self, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC.as_slice()) else {
-            let version = if bytes.starts_with(CHECKPOINT_MAGIC_V3) {
-                "layout 3, written by an earlier dembreak (before `breakage.release.cap_basis`)"
-            } else if bytes.starts_with(CHECKPOINT_MAGIC_V2) {
-                "layout 2, written by an earlier dembreak whose void ratio counted sphere \
-                 overlaps twice"
-            } else {
-                "an unknown layout (or layout 1, without a header)"
-            };
-            return Err(format!(
-                "{}: checkpoint of {version}; finish that run with the binary that wrote it, \
-                 or start it again",
-                path.display()
-            ));
-        };
-        let c: Checkpoint =
-            bincode::deserialize(body).map_err(|e| format!("{}: {e}", path.display()))?;
-        Self::from_checkpoint(c)
+    /// Reads a checkpoint written by [`Simulation::save_checkpoint`] (layout 5), or by the
+    /// binary before it (layout 4, bincode). A checkpoint of an earlier layout is refused with
+    /// a message that says so: its stages hold the void ratio of another definition, or its
+    /// configuration lacks a setting, and a run continued from it would mix the two.
+    pub fn load_checkpoint(path: &std::path::Path) -> Result<Self, Error> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let c = decode_checkpoint(&bytes).map_err(|source| Error::Checkpoint {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(Self::from_checkpoint(c)?)
     }
 
     /// Target of the last recorded stage, Pa (0 before the first): the target the next
@@ -726,6 +727,31 @@ impl Simulation {
     }
 }
 
+/// The [`Checkpoint`] in the bytes of a checkpoint file of layout 5 or 4; the error says
+/// which layout an older file has, or why its body cannot be decoded.
+fn decode_checkpoint(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
+    if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC.as_slice()) {
+        let (c, rest) =
+            postcard::take_from_bytes::<Checkpoint>(body).map_err(CheckpointError::Decode)?;
+        if !rest.is_empty() {
+            return Err(CheckpointError::Trailing(rest.len()));
+        }
+        return Ok(c);
+    }
+    if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V4.as_slice()) {
+        return bincode::deserialize(body).map_err(CheckpointError::DecodeLayout4);
+    }
+    let layout = if bytes.starts_with(CHECKPOINT_MAGIC_V3) {
+        "layout 3, written by an earlier dembreak (before `breakage.release.cap_basis`)"
+    } else if bytes.starts_with(CHECKPOINT_MAGIC_V2) {
+        "layout 2, written by an earlier dembreak whose void ratio counted sphere overlaps \
+         twice"
+    } else {
+        "an unknown layout (or layout 1, without a header)"
+    };
+    Err(CheckpointError::OldLayout { layout })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -758,17 +784,61 @@ mod tests {
         let mut old = CHECKPOINT_MAGIC_V2.to_vec();
         old.extend_from_slice(&bytes[8..]);
         std::fs::write(&path, &old).unwrap();
-        let e = Simulation::load_checkpoint(&path).unwrap_err();
+        let e = Simulation::load_checkpoint(&path).unwrap_err().to_string();
         assert!(e.contains("a.ckpt") && e.contains("layout 2"), "{e}");
         let mut old = CHECKPOINT_MAGIC_V3.to_vec();
         old.extend_from_slice(&bytes[8..]);
         std::fs::write(&path, &old).unwrap();
-        let e = Simulation::load_checkpoint(&path).unwrap_err();
+        let e = Simulation::load_checkpoint(&path).unwrap_err().to_string();
         assert!(e.contains("a.ckpt") && e.contains("layout 3"), "{e}");
         // A truncated file is an error that names it.
         std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
-        let e = Simulation::load_checkpoint(&path).unwrap_err();
+        let e = Simulation::load_checkpoint(&path).unwrap_err().to_string();
         assert!(e.contains("a.ckpt"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A layout-4 file (bincode, written by the binary before layout 5) is read:
+    /// `data/checkpoints/crush.ckpt` is kept in layout 4 for this test (and for `dembreak bench
+    /// --scene crush`, whose fingerprint it fixes). Its content through layout 5 and back
+    /// encodes to the file's own bytes, and a simulation saved in layout 5 reads back to the
+    /// same state, bit for bit.
+    #[test]
+    fn a_layout_4_checkpoint_is_read_and_a_layout_5_round_trip_is_exact() {
+        let file =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/checkpoints/crush.ckpt");
+        let bytes = std::fs::read(&file).unwrap();
+        assert_eq!(
+            &bytes[..8],
+            CHECKPOINT_MAGIC_V4,
+            "crush.ckpt is no longer layout 4"
+        );
+        let c4 = decode_checkpoint(&bytes).unwrap();
+        let mut v5 = CHECKPOINT_MAGIC.to_vec();
+        v5.extend(postcard::to_stdvec(&c4).unwrap());
+        let c5 = decode_checkpoint(&v5).unwrap();
+        assert!(
+            bincode::serialize(&c5).unwrap() == bytes[8..],
+            "layout 5 round trip not exact"
+        );
+        assert!(postcard::to_stdvec(&c5).unwrap() == v5[8..]);
+        // Through the files: layout 4 read, saved in layout 5, read again.
+        let sim = Simulation::load_checkpoint(&file).unwrap();
+        let dir = std::env::temp_dir().join(format!("dembreak-ckpt5-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("b.ckpt");
+        sim.save_checkpoint(&path).unwrap();
+        assert_eq!(&std::fs::read(&path).unwrap()[..8], CHECKPOINT_MAGIC);
+        let back = Simulation::load_checkpoint(&path).unwrap();
+        let enc = |s: &Simulation| postcard::to_stdvec(&s.checkpoint()).unwrap();
+        assert!(
+            enc(&back) == enc(&sim),
+            "layout 5 file round trip not exact"
+        );
+        // Trailing bytes after a layout-5 body are refused.
+        v5.push(0);
+        let e = decode_checkpoint(&v5).unwrap_err().to_string();
+        assert!(e.contains("after the end"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 }

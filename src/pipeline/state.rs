@@ -8,6 +8,7 @@
 use super::release::SiblingRelease;
 use super::world::World;
 use crate::dynamics::{IntegrationParameters, Material, ParticleSet};
+use crate::error::InvalidValue;
 use crate::geometry::{PairKey, Wall};
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
@@ -58,7 +59,7 @@ impl World {
     }
 
     /// A world continuing from `s`.
-    pub fn from_state(s: WorldState) -> Result<World, String> {
+    pub fn from_state(s: WorldState) -> Result<World, InvalidValue> {
         let mut w = World::new(s.material, s.params, s.walls)?;
         w.particles = s.particles;
         w.pairs.keys = s.pair_keys;
