@@ -140,13 +140,6 @@ impl InvalidValue {
     }
 }
 
-/// The message of an invalid value, for the code whose errors are still messages.
-impl From<InvalidValue> for String {
-    fn from(e: InvalidValue) -> Self {
-        e.to_string()
-    }
-}
-
 /// Whether an error is the user's input or a simulation that failed; it chooses the exit
 /// status of the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -253,19 +246,6 @@ impl From<SpecError> for Error {
 impl From<InvalidValue> for Error {
     fn from(e: InvalidValue) -> Self {
         Error::Invalid(Box::new(e))
-    }
-}
-
-/// Messages of the code not yet typed are bad input (files, folders, flags).
-impl From<String> for Error {
-    fn from(s: String) -> Self {
-        Error::Input(s)
-    }
-}
-
-impl From<&str> for Error {
-    fn from(s: &str) -> Self {
-        Error::Input(s.to_string())
     }
 }
 

@@ -425,7 +425,7 @@ fn world_from_packing(
         .collect();
     w.add_particles(&ps);
     w.sort_spatially();
-    w.compute_forces().map_err(|e| e.to_string())?;
+    w.compute_forces()?;
     Ok(w)
 }
 
@@ -529,7 +529,7 @@ pub fn make_poly_packing(
                 "packing: not static after {steps} steps (stress {sigma:.3e} Pa, target {target:.3e})"
             )));
         }
-        w.run(CHUNK).map_err(|e| e.to_string())?;
+        w.run(CHUNK)?;
         steps += CHUNK;
     }
     let pressed = packing_of(&w);
@@ -546,7 +546,7 @@ pub fn make_poly_packing(
         benchmark_material(),
         benchmark_params(),
     )?;
-    w.run(spec.settle_steps).map_err(|e| e.to_string())?;
+    w.run(spec.settle_steps)?;
     log(&format!(
         "settled {} steps with friction: stress {:.4e} Pa, contacts/particle {:.2}",
         spec.settle_steps,

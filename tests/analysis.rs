@@ -161,13 +161,15 @@ fn fractal_dimension_is_found_over_the_straight_range_of_a_crushed_psd() {
     let n: Vec<u64> = (0..10)
         .map(|k| (3000.0 * (-0.5 * (k as f64 - 5.0).powi(2)).exp()).round() as u64)
         .collect();
-    let e = fractal_dimension(&d, &n).unwrap_err();
+    let e = fractal_dimension(&d, &n).unwrap_err().to_string();
     println!("uniform PSD {n:?}: {e}");
     assert!(e.contains("straight"), "{e}");
     // Mono-disperse, or barely crushed: no D, and the reason says so.
-    let e = fractal_dimension(&[d0], &[857]).unwrap_err();
+    let e = fractal_dimension(&[d0], &[857]).unwrap_err().to_string();
     assert!(e.contains("fewer than 3"), "{e}");
-    let e = fractal_dimension(&[d0, 0.8 * d0, 0.63 * d0], &[800, 50, 9]).unwrap_err();
+    let e = fractal_dimension(&[d0, 0.8 * d0, 0.63 * d0], &[800, 50, 9])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("fewer than 3"), "{e}");
     // Classes populated but all still filling (the top class the most populated, counts
     // falling with size): no range.

@@ -404,7 +404,7 @@ pub struct FractalFit {
 /// class left over by breakage (the unbroken original grains) lies off the line and so
 /// outside the range. `Err` with the reason when no run qualifies: a mono-disperse or barely
 /// crushed sample, or a uniform one (its counts curve over any three classes).
-pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, String> {
+pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, NoFractalFit> {
     let mut classes: Vec<(f64, u64)> = diameter
         .iter()
         .zip(count)
@@ -413,7 +413,7 @@ pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, 
         .collect();
     classes.sort_by(|a, b| b.0.total_cmp(&a.0));
     let Some(&(d_top, _)) = classes.first() else {
-        return Err("no particles".into());
+        return Err(NoFractalFit::NoParticles);
     };
     // Class index from the coarsest listed class. The most populated class below the
     // coarsest (the coarsest of equals) ends the candidates: the coarsest holds the original
@@ -429,9 +429,7 @@ pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, 
     let cand = &classes[..=peak];
     let populated = classes.iter().filter(|c| c.1 >= FRACTAL_MIN_COUNT).count();
     if populated < FRACTAL_MIN_CLASSES {
-        return Err(format!(
-            "fewer than {FRACTAL_MIN_CLASSES} size classes hold >= {FRACTAL_MIN_COUNT} particles"
-        ));
+        return Err(NoFractalFit::TooFewClasses);
     }
     let mut best: Option<FractalFit> = None;
     for a in 0..cand.len() {
@@ -467,14 +465,33 @@ pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, 
             }
         }
     }
-    best.ok_or_else(|| {
-        format!(
-            "no run of {FRACTAL_MIN_CLASSES} or more adjacent classes (>= {FRACTAL_MIN_COUNT} \
-             particles each, no finer than the most populated class, d = {:.3} mm) is straight \
-             (R^2 >= {FRACTAL_MIN_R2}, residuals <= {FRACTAL_MAX_RESIDUAL} in log10 count)",
-            classes[peak].0 * 1e3
-        )
+    best.ok_or(NoFractalFit::NotStraight {
+        peak_diameter: classes[peak].0,
     })
+}
+
+/// Why a size distribution has no fractal dimension ([`fractal_dimension`]); the message is
+/// the reason `summary` reports.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum NoFractalFit {
+    /// No particle of a finite diameter > 0.
+    #[error("no particles")]
+    NoParticles,
+    /// Fewer than [`FRACTAL_MIN_CLASSES`] classes hold [`FRACTAL_MIN_COUNT`] particles (a
+    /// mono-disperse or barely crushed sample).
+    #[error("fewer than {FRACTAL_MIN_CLASSES} size classes hold >= {FRACTAL_MIN_COUNT} particles")]
+    TooFewClasses,
+    /// No qualifying run of classes is straight enough.
+    #[error(
+        "no run of {FRACTAL_MIN_CLASSES} or more adjacent classes (>= {FRACTAL_MIN_COUNT} \
+         particles each, no finer than the most populated class, d = {:.3} mm) is straight \
+         (R^2 >= {FRACTAL_MIN_R2}, residuals <= {FRACTAL_MAX_RESIDUAL} in log10 count)",
+        peak_diameter * 1e3
+    )]
+    NotStraight {
+        /// Diameter of the most populated class (the finest a run may reach), m.
+        peak_diameter: f64,
+    },
 }
 
 /// Linear interpolation of y at `x0` on the points (x_i, y_i) sorted by x; clamped to the

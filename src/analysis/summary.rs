@@ -308,11 +308,11 @@ pub fn summarize_file(path: &Path) -> SimulationSummary {
 }
 
 fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), Error> {
-    let header = read_header(path).map_err(|e| e.to_string())?;
+    let header = read_header(path)?;
     let cfg = fill_run(out, &header);
     let d0 = cfg.sample.diameter;
     let n0 = cfg.sample.n_particles as u64;
-    let rows: Vec<SeriesRow> = read_series(path).map_err(|e| e.to_string())?;
+    let rows: Vec<SeriesRow> = read_series(path)?;
     let eq_rows = fill_series(out, &rows);
     fill_yield(out, &eq_rows, n0);
     fill_work(out, &rows, n0, d0);
@@ -490,7 +490,7 @@ fn fill_snapshots(out: &mut SimulationSummary, path: &Path, snapshots: &[u32], d
             Ok(f) => set_fractal(out, &f),
             Err(why) => {
                 out.notes.push(format!("no fractal dimension: {why}"));
-                out.fractal_note = Some(why);
+                out.fractal_note = Some(why.to_string());
             }
         }
     }

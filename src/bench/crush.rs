@@ -102,7 +102,7 @@ pub fn make_crush_checkpoint(dir: &Path, mut log: impl FnMut(&str)) -> Result<Pa
             )));
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::input(format!("{}: {e}", dir.display())))?;
     let path = dir.join("crush.ckpt");
     sim.save_checkpoint(&path)?;
     Ok(path)
@@ -138,7 +138,9 @@ impl Default for CrushOptions {
 /// Parses `KEY=VALUE` (VALUE a YAML scalar) into a setting for [`CrushOptions::settings`].
 pub fn parse_setting(s: &str) -> Result<(String, serde_yaml::Value), Error> {
     let (k, v) = s.split_once('=').ok_or_else(|| {
-        format!("--set {s}: expected KEY=VALUE, e.g. numerics.fines_inertia_diameter=0.5e-3")
+        Error::input(format!(
+            "--set {s}: expected KEY=VALUE, e.g. numerics.fines_inertia_diameter=0.5e-3"
+        ))
     })?;
     let k = k.trim();
     let allowed = k.starts_with("numerics.")
@@ -150,8 +152,8 @@ pub fn parse_setting(s: &str) -> Result<(String, serde_yaml::Value), Error> {
             "--set {k}: only numerics.*, loading.*, breakage.separation_steps and breakage.release.* can change on a stored state"
         )));
     }
-    let v: serde_yaml::Value =
-        serde_yaml::from_str(v.trim()).map_err(|e| format!("--set {k}: value: {e}"))?;
+    let v: serde_yaml::Value = serde_yaml::from_str(v.trim())
+        .map_err(|e| Error::input(format!("--set {k}: value: {e}")))?;
     Ok((k.to_string(), v))
 }
 
@@ -250,7 +252,8 @@ pub fn run_crush(
 ) -> Result<CrushResult, Error> {
     let mut sim = Simulation::load_checkpoint(&opts.checkpoint)?;
     if !opts.settings.is_empty() {
-        let cfg = apply_settings(&sim.config, &opts.settings)?;
+        let cfg =
+            apply_settings(&sim.config, &opts.settings).map_err(|e| Error::input(e.to_string()))?;
         cfg.validate()?;
         sim.world.set_params(cfg.numerics.integration())?;
         sim.config = cfg;

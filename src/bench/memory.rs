@@ -38,8 +38,10 @@ pub struct MemoryPoint {
 pub fn memory_child(scene: Scene, steps: u64) -> Result<MemoryPoint, Error> {
     let mut w = scene.build()?;
     warm_up(&mut w, 1, steps)?;
-    let hwm = proc_status_kib("VmHWM").ok_or("no VmHWM in /proc/self/status")?;
-    let rss = proc_status_kib("VmRSS").ok_or("no VmRSS in /proc/self/status")?;
+    let hwm =
+        proc_status_kib("VmHWM").ok_or_else(|| Error::input("no VmHWM in /proc/self/status"))?;
+    let rss =
+        proc_status_kib("VmRSS").ok_or_else(|| Error::input("no VmRSS in /proc/self/status"))?;
     Ok(MemoryPoint {
         scene: scene.key(),
         particles: w.particles.len(),
@@ -70,7 +72,7 @@ pub fn memory_run(
                 &steps.to_string(),
             ])
             .output()
-            .map_err(|e| format!("{}: {e}", exe.display()))?;
+            .map_err(|e| Error::input(format!("{}: {e}", exe.display())))?;
         if !o.status.success() {
             return Err(Error::Failed(format!(
                 "memory child for scene {}: {}",
@@ -80,8 +82,8 @@ pub fn memory_run(
         }
         let text = String::from_utf8_lossy(&o.stdout);
         let line = text.lines().last().unwrap_or("");
-        let p: MemoryPoint =
-            serde_json::from_str(line).map_err(|e| format!("memory child output `{line}`: {e}"))?;
+        let p: MemoryPoint = serde_json::from_str(line)
+            .map_err(|e| Error::input(format!("memory child output `{line}`: {e}")))?;
         on_point(&p);
         out.push(p);
     }

@@ -89,16 +89,18 @@ impl Scene {
                         .and_then(|v| v.parse::<f64>().ok())
                         .filter(|v| v.fract() == 0.0 && *v >= 1.0 && *v <= 1e8)
                         .ok_or_else(|| {
-                            format!(
+                            Error::input(format!(
                                 "scene `{t}`: expected a, b, c, d, nN (e.g. n1e4), all, scaling or sizes"
-                            )
+                            ))
                         })?;
                     out.push(Scene::Lattice(n as usize));
                 }
             }
         }
         if out.is_empty() {
-            return Err("no scene given: expected a, b, c, d, nN, all, scaling or sizes".into());
+            return Err(Error::input(
+                "no scene given: expected a, b, c, d, nN, all, scaling or sizes",
+            ));
         }
         let mut seen = Vec::new();
         out.retain(|s| {

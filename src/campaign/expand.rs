@@ -105,10 +105,60 @@ fn value_text(v: &Value) -> String {
         .unwrap_or_else(|_| format!("{v:?}"))
 }
 
+/// Why a dotted key path cannot be set in a serialised scene (the caller adds the campaign
+/// file and key).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum KeyPathError {
+    /// A segment before the last names a value, not a section.
+    #[error("`{at}` is a value, not a section: `{path}` does not exist")]
+    NotASection {
+        /// The path up to the value.
+        at: String,
+        /// The whole path.
+        path: String,
+    },
+    /// A segment names no key of its section.
+    #[error(
+        "unknown key path `{path}`: {} has no key `{key}`; allowed: {}",
+        within(at),
+        allowed.join(", ")
+    )]
+    UnknownKey {
+        /// The whole path.
+        path: String,
+        /// The section searched (empty: the scene).
+        at: String,
+        /// The segment not found.
+        key: String,
+        /// The keys of that section.
+        allowed: Vec<String>,
+    },
+    /// The path names a section, not a value.
+    #[error("`{path}` is a section, not a value; sweep one of its keys: {}", keys.join(", "))]
+    Section {
+        /// The whole path.
+        path: String,
+        /// The key paths inside it.
+        keys: Vec<String>,
+    },
+    /// The values set give a scene of the wrong types (serde's message).
+    #[error("{0}")]
+    Type(String),
+}
+
+/// The section `at` as messages name it.
+fn within(at: &str) -> String {
+    if at.is_empty() {
+        "the scene".to_string()
+    } else {
+        format!("`{at}`")
+    }
+}
+
 /// Sets the value at dotted key path `path` of a serialised scene. The path must name an
 /// existing key whose value is a scalar or null (not a mapping); otherwise the error lists the
 /// keys allowed at the first segment that does not match.
-pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String> {
+pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), KeyPathError> {
     let segments: Vec<&str> = path.split('.').collect();
     let mut node = root;
     for (depth, seg) in segments.iter().enumerate() {
@@ -116,9 +166,10 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String
         let map = match node {
             Value::Mapping(m) => m,
             _ => {
-                return Err(format!(
-                    "`{here}` is a value, not a section: `{path}` does not exist"
-                ))
+                return Err(KeyPathError::NotASection {
+                    at: here,
+                    path: path.to_string(),
+                })
             }
         };
         let key = Value::String((*seg).to_string());
@@ -127,15 +178,12 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String
                 .keys()
                 .filter_map(|k| k.as_str().map(str::to_string))
                 .collect();
-            let within = if here.is_empty() {
-                "the scene".to_string()
-            } else {
-                format!("`{here}`")
-            };
-            return Err(format!(
-                "unknown key path `{path}`: {within} has no key `{seg}`; allowed: {}",
-                allowed.join(", ")
-            ));
+            return Err(KeyPathError::UnknownKey {
+                path: path.to_string(),
+                at: here,
+                key: (*seg).to_string(),
+                allowed,
+            });
         }
         node = map.get_mut(&key).expect("present");
     }
@@ -144,10 +192,10 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String
             .keys()
             .filter_map(|k| k.as_str().map(|s| format!("{path}.{s}")))
             .collect();
-        return Err(format!(
-            "`{path}` is a section, not a value; sweep one of its keys: {}",
-            keys.join(", ")
-        ));
+        return Err(KeyPathError::Section {
+            path: path.to_string(),
+            keys,
+        });
     }
     *node = value;
     Ok(())
@@ -158,12 +206,12 @@ pub fn set_path(root: &mut Value, path: &str, value: Value) -> Result<(), String
 pub fn apply_settings(
     base: &SceneConfig,
     settings: &[(String, Value)],
-) -> Result<SceneConfig, String> {
-    let mut v = serde_yaml::to_value(base).map_err(|e| e.to_string())?;
+) -> Result<SceneConfig, KeyPathError> {
+    let mut v = serde_yaml::to_value(base).map_err(|e| KeyPathError::Type(e.to_string()))?;
     for (path, value) in settings {
         set_path(&mut v, path, value.clone())?;
     }
-    serde_yaml::from_value(v).map_err(|e| e.to_string())
+    serde_yaml::from_value(v).map_err(|e| KeyPathError::Type(e.to_string()))
 }
 
 /// A 64-bit FNV-1a hash of `bytes` (offset basis 0xcbf29ce484222325, prime 0x100000001b3):
@@ -334,7 +382,7 @@ fn sweeps(file: &Path, spec: &CampaignSpec) -> Result<Vec<Sweep>, SpecError> {
         };
         let mut probe =
             serde_yaml::to_value(&spec.base).map_err(|e| err(at.clone(), e.to_string()))?;
-        set_path(&mut probe, path, Value::Null).map_err(|m| err(at.clone(), m))?;
+        set_path(&mut probe, path, Value::Null).map_err(|m| err(at.clone(), m.to_string()))?;
         if list.is_empty() {
             return Err(err(
                 at,
@@ -419,7 +467,8 @@ fn variants(file: &Path, spec: &CampaignSpec) -> Result<Vec<Variant>, SpecError>
             }
             settings.push((path.to_string(), v.clone()));
         }
-        let scene = apply_settings(&spec.base, &settings).map_err(|m| err(at.clone(), m))?;
+        let scene =
+            apply_settings(&spec.base, &settings).map_err(|m| err(at.clone(), m.to_string()))?;
         scene
             .validate()
             .map_err(|m| err(at.clone(), format!("not allowed: {m}")))?;
@@ -516,8 +565,8 @@ fn product(
                         settings.push((sweep[k].0.clone(), v.clone()));
                         sim_sweep.push((sweep[k].0.clone(), v));
                     }
-                    let scene =
-                        apply_settings(&spec.base, &settings).map_err(|m| err(name.clone(), m))?;
+                    let scene = apply_settings(&spec.base, &settings)
+                        .map_err(|m| err(name.clone(), m.to_string()))?;
                     scene
                         .validate()
                         .map_err(|m| err(String::new(), format!("simulation {name}: {m}")))?;
@@ -580,9 +629,10 @@ mod tests {
     fn set_path_rejects_unknown_and_section_paths() {
         let mut v = serde_yaml::to_value(SceneConfig::default()).unwrap();
         let e = set_path(&mut v, "numerics.dt_safty", Value::from(0.1)).unwrap_err();
-        assert!(e.contains("dt_safety"), "{e}");
+        assert!(e.to_string().contains("dt_safety"), "{e}");
+        assert!(matches!(&e, KeyPathError::UnknownKey { key, .. } if key == "dt_safty"));
         let e = set_path(&mut v, "numerics", Value::from(0.1)).unwrap_err();
-        assert!(e.contains("section"), "{e}");
+        assert!(e.to_string().contains("section"), "{e}");
         set_path(&mut v, "breakage.min_diameter", Value::from(1e-4)).unwrap();
         let s: SceneConfig = serde_yaml::from_value(v).unwrap();
         assert_eq!(s.breakage.min_diameter, Some(1e-4));

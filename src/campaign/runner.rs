@@ -252,6 +252,16 @@ pub struct SimLock {
     _file: fs::File,
 }
 
+/// Who holds a simulation's lock: its `host pid`, or `?` when the lock file does not say.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LockHolder(pub String);
+
+impl std::fmt::Display for LockHolder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
 /// This machine's host name (`/proc/sys/kernel/hostname`, else `$HOSTNAME`, else `?`).
 pub fn host_name() -> String {
     fs::read_to_string("/proc/sys/kernel/hostname")
@@ -272,7 +282,7 @@ impl SimLock {
     /// another process holds it (`holder`: its `host pid`, or `?`). A busy lock is tried a
     /// few times over 0.2 s, so that a reader's brief shared lock ([`sim_lock_holder`]) is
     /// not taken for a running simulation.
-    pub fn try_acquire(dir: &Path, name: &str) -> Result<Result<Self, String>, Error> {
+    pub fn try_acquire(dir: &Path, name: &str) -> Result<Result<Self, LockHolder>, Error> {
         use std::io::{Seek, Write};
         let path = sim_lock_path(dir, name);
         let locks = dir.join(LOCKS_DIR);
@@ -312,11 +322,11 @@ impl SimLock {
         }
         let holder = fs::read_to_string(&path).unwrap_or_default();
         let holder = holder.trim();
-        Ok(Err(if holder.is_empty() {
+        Ok(Err(LockHolder(if holder.is_empty() {
             "?".into()
         } else {
             holder.into()
-        }))
+        })))
     }
 }
 
@@ -410,7 +420,7 @@ fn run_info(name: &str, scene: &SceneConfig) -> RunInfo {
 /// Writes the ParaView file (`<name>.vtkhdf`, [`io::vtkhdf`]) of the finished simulation file
 /// `h5`, when it has snapshots with particle arrays (otherwise there is nothing to show).
 pub fn export_paraview(h5: &Path) -> Result<(), Error> {
-    let header = io::read_header(h5).map_err(|e| e.to_string())?;
+    let header = io::read_header(h5)?;
     let particles = serde_yaml::from_str::<SceneConfig>(&header.info.config_yaml)
         .map(|c| c.output.particles)
         .unwrap_or(false);
@@ -459,9 +469,7 @@ pub fn finished_outcome(
         Status::Running | Status::Interrupted => return Ok(None),
     };
     if !header.consolidated {
-        SimulationFile::open_existing(&h5)
-            .and_then(|f| f.consolidate())
-            .map_err(|e| e.to_string())?;
+        SimulationFile::open_existing(&h5).and_then(|f| f.consolidate())?;
     }
     if !io::vtkhdf::vtkhdf_path(&h5).exists() {
         export_paraview(&h5)?;
@@ -540,10 +548,6 @@ fn resumable(ckpt: Option<&Path>, scene: &SceneConfig) -> Result<Option<Simulati
     Ok(None)
 }
 
-fn e2s(e: io::OutputError) -> String {
-    e.to_string()
-}
-
 /// One simulation while it runs: its state, its open file (with an output folder) and where
 /// its snapshot schedule stands.
 struct Run<'a> {
@@ -584,14 +588,13 @@ impl<'a> Run<'a> {
         let mut file = match out {
             Some(d) => Some(match SimulationFile::open_existing(&sim_paths(d, name).0) {
                 Ok(f) => f,
-                Err(_) => SimulationFile::create(d, info.clone()).map_err(e2s)?,
+                Err(_) => SimulationFile::create(d, info.clone())?,
             }),
             None => None,
         };
         if let Some(f) = &mut file {
             f.set_config_yaml(&info.config_yaml);
-            f.write_main(&rows(&sim), Status::Running, "", "")
-                .map_err(e2s)?;
+            f.write_main(&rows(&sim), Status::Running, "", "")?;
         }
         let interval = scene.output.snapshot_interval;
         let (next_index, snap_len) = replay_schedule(&sim.series, interval);
@@ -624,7 +627,7 @@ impl<'a> Run<'a> {
     ) -> Result<Result<Self, SimResult>, Error> {
         progress.start(name, scene.stop.max_stress, None);
         let mut file = match out {
-            Some(d) => Some(SimulationFile::create(d, info.clone()).map_err(e2s)?),
+            Some(d) => Some(SimulationFile::create(d, info.clone())?),
             None => None,
         };
         let sim = match Simulation::new(scene.clone()) {
@@ -632,9 +635,8 @@ impl<'a> Run<'a> {
             Err(m) => {
                 let msg = format!("preparation failed: {m}");
                 if let Some(mut f) = file {
-                    f.write_main(&[], Status::Failed, &msg, "failed")
-                        .map_err(e2s)?;
-                    f.consolidate().map_err(e2s)?;
+                    f.write_main(&[], Status::Failed, &msg, "failed")?;
+                    f.consolidate()?;
                 }
                 let outcome = Outcome::Failed(msg);
                 progress.finish(name, &outcome, None);
@@ -648,8 +650,7 @@ impl<'a> Run<'a> {
         progress.prepared(name, &sim);
         let want = (scene.output.particles, scene.output.contacts);
         if let Some(f) = &mut file {
-            f.write_snapshot(&snapshot(&sim, 0, want.0, want.1))
-                .map_err(e2s)?;
+            f.write_snapshot(&snapshot(&sim, 0, want.0, want.1))?;
             if let Some(ck) = &ckpt {
                 sim.save_checkpoint(ck)?;
             }
@@ -724,18 +725,15 @@ impl<'a> Run<'a> {
                 self.next_index,
                 self.want.0,
                 self.want.1,
-            ))
-            .map_err(e2s)?;
+            ))?;
             self.next_index += 1;
             self.snap_len = self.sim.series.len();
         }
         if done {
             let reason = self.sim.stop.as_ref().map(|s| s.name()).unwrap_or("");
-            f.write_main(&rows(&self.sim), Status::Done, "", reason)
-                .map_err(e2s)?;
+            f.write_main(&rows(&self.sim), Status::Done, "", reason)?;
         } else {
-            f.write_main(&rows(&self.sim), Status::Running, "", "")
-                .map_err(e2s)?;
+            f.write_main(&rows(&self.sim), Status::Running, "", "")?;
             if let Some(ck) = &self.ckpt {
                 self.sim.save_checkpoint(ck)?;
                 self.last_ck = Instant::now();
@@ -753,12 +751,10 @@ impl<'a> Run<'a> {
         };
         if let Some(mut f) = self.file.take() {
             if let Some(b) = before {
-                f.write_snapshot(&snapshot(b, self.next_index, self.want.0, self.want.1))
-                    .map_err(e2s)?;
+                f.write_snapshot(&snapshot(b, self.next_index, self.want.0, self.want.1))?;
             }
-            f.write_main(&rows(&self.sim), Status::Failed, &msg, "failed")
-                .map_err(e2s)?;
-            let h5 = f.consolidate().map_err(e2s)?;
+            f.write_main(&rows(&self.sim), Status::Failed, &msg, "failed")?;
+            let h5 = f.consolidate()?;
             export_paraview(&h5)?;
         }
         if let Some(ck) = &self.ckpt {
@@ -778,7 +774,7 @@ impl<'a> Run<'a> {
     /// checkpoint removed.
     fn finish(self) -> Result<SimResult, Error> {
         if let Some(f) = self.file {
-            let h5 = f.consolidate().map_err(e2s)?;
+            let h5 = f.consolidate()?;
             export_paraview(&h5)?;
         }
         if let Some(ck) = &self.ckpt {
@@ -891,7 +887,9 @@ pub fn check_folder(
         return Ok(None);
     }
     let old = Manifest::read(out).map_err(|e| {
-        format!("{e}: unreadable manifest; use --restart to discard the folder's results")
+        Error::input(format!(
+            "{e}: unreadable manifest; use --restart to discard the folder's results"
+        ))
     })?;
     if old.hash != c.hash() && extend && !restart {
         let (stored, _) = Campaign::load(&out.join(CAMPAIGN_COPY))
@@ -951,11 +949,10 @@ pub fn run_campaign(
             )));
         }
         if opts.restart {
-            return Err(
+            return Err(Error::input(
                 "--restart cannot be given with --sim: other processes may be running \
-                        the campaign's other simulations in this folder"
-                    .into(),
-            );
+                 the campaign's other simulations in this folder",
+            ));
         }
     }
     let old = check_folder(c, out, opts.restart, opts.extend)?;
@@ -991,7 +988,8 @@ pub fn run_campaign(
         }
         remove_if_exists(&out.join(MANIFEST))?;
     }
-    let manifest = serde_json::to_string_pretty(&Manifest::of(c)).map_err(|e| e.to_string())?;
+    let manifest =
+        serde_json::to_string_pretty(&Manifest::of(c)).map_err(|e| Error::input(e.to_string()))?;
     write_if_changed(&out.join(CAMPAIGN_COPY), source_text.as_bytes())?;
     write_if_changed(&out.join(MANIFEST), manifest.as_bytes())?;
 
@@ -1059,7 +1057,7 @@ pub fn run_campaign(
                         .num_threads(per)
                         .thread_name(move |k| format!("dembreak-w{w}-{k}"))
                         .build()
-                        .map_err(|e| e.to_string())?;
+                        .map_err(|e| Error::input(e.to_string()))?;
                     loop {
                         let k = next.fetch_add(1, Ordering::SeqCst);
                         let Some(&i) = todo.get(k) else {
@@ -1078,7 +1076,7 @@ pub fn run_campaign(
             match h.join() {
                 Ok(Ok(())) => {}
                 Ok(Err(e)) => pool_error = Some(e),
-                Err(_) => pool_error = Some("a worker thread panicked".into()),
+                Err(_) => pool_error = Some(Error::failed("a worker thread panicked")),
             }
         }
     });

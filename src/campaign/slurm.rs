@@ -244,7 +244,7 @@ pub struct SlurmJob {
 /// line renders how to submit, watch and resubmit).
 pub fn write_job(file: &Path, out: &Path, o: &SlurmOptions) -> Result<SlurmJob, Error> {
     o.validate()?;
-    let (c, text) = Campaign::load(file).map_err(|e| e.to_string())?;
+    let (c, text) = Campaign::load(file)?;
     check_folder(&c, out, false, false)?;
     std::fs::create_dir_all(out.join("slurm-logs"))
         .map_err(|e| Error::input(format!("{}: cannot create: {e}", out.display())))?;
@@ -257,7 +257,8 @@ pub fn write_job(file: &Path, out: &Path, o: &SlurmOptions) -> Result<SlurmJob, 
             std::env::current_exe().map_err(|e| Error::input(format!("current executable: {e}")))?
         }
     };
-    let manifest = serde_json::to_string_pretty(&Manifest::of(&c)).map_err(|e| e.to_string())?;
+    let manifest =
+        serde_json::to_string_pretty(&Manifest::of(&c)).map_err(|e| Error::input(e.to_string()))?;
     crate::io_util::write_atomic_shared(&out.join(CAMPAIGN_COPY), text.as_bytes())?;
     crate::io_util::write_atomic_shared(&out.join(MANIFEST), manifest.as_bytes())?;
     let script = script_path(&c, &out);

@@ -162,8 +162,8 @@ pub fn campaign_status(dir: &Path) -> Result<Vec<SimStatus>, Error> {
         // stays pending, also when a process has queued it (holds its lock).
         let running = st.holder.is_some();
         if h5.exists() {
-            let header = io::read_header(&h5).map_err(|e| e.to_string())?;
-            let series = io::read_series(&h5).map_err(|e| e.to_string())?;
+            let header = io::read_header(&h5)?;
+            let series = io::read_series(&h5)?;
             st.stages = series.len();
             if let Some(r) = series.last() {
                 st.sigma_v = Some(r.sigma_v);

@@ -149,7 +149,7 @@ fn one_scene(list: &str) -> Result<Scene, Error> {
 
 fn check_threads(threads: &[usize]) -> Result<(), Error> {
     if threads.contains(&0) {
-        return Err("--threads-list: thread counts must be >= 1".into());
+        return Err(Error::input("--threads-list: thread counts must be >= 1"));
     }
     Ok(())
 }
@@ -254,8 +254,9 @@ impl BenchMode {
 
 fn write_json_out(path: &Option<PathBuf>, doc: serde_json::Value) -> Result<(), Error> {
     if let Some(p) = path {
-        let text = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
-        std::fs::write(p, text + "\n").map_err(|e| format!("{}: {e}", p.display()))?;
+        let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::input(e.to_string()))?;
+        std::fs::write(p, text + "\n")
+            .map_err(|e| Error::input(format!("{}: {e}", p.display())))?;
         eprintln!("wrote {}", p.display());
     }
     Ok(())
@@ -313,7 +314,8 @@ pub fn run(a: &BenchArgs, command: &str) -> Result<(), Error> {
             Ok(())
         }
         BenchMode::Memory { scenes, steps } => {
-            let exe = std::env::current_exe().map_err(|e| format!("current_exe: {e}"))?;
+            let exe =
+                std::env::current_exe().map_err(|e| Error::input(format!("current_exe: {e}")))?;
             let pts = bench::memory_run(&exe, &scenes, steps, |p| {
                 eprintln!(
                     "{}: N = {}, VmHWM = {} KiB",

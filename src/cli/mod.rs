@@ -234,7 +234,7 @@ pub fn run(command: Command, command_line: &str) -> Result<Done, Error> {
             if report.failed.is_empty() {
                 Done::Text(text)
             } else {
-                return Err(format!("{text}{}", report.failed.join("\n")).into());
+                return Err(Error::input(format!("{text}{}", report.failed.join("\n"))));
             }
         }
         Command::Resume { dir, threads, log } => Done::Campaign(resume(&dir, threads, log)?),
@@ -279,7 +279,7 @@ pub fn run_file(
         extend,
         only,
     };
-    Ok(run_campaign(&c, &text, &options, progress.as_ref())?)
+    run_campaign(&c, &text, &options, progress.as_ref())
 }
 
 /// `dembreak resume DIR`: runs the campaign stored in `DIR/campaign.yaml` into `DIR`.
@@ -300,7 +300,7 @@ pub fn resume(dir: &Path, threads: usize, log: bool) -> Result<RunSummary, Error
         extend: false,
         only: None,
     };
-    Ok(run_campaign(&c, &text, &options, progress.as_ref())?)
+    run_campaign(&c, &text, &options, progress.as_ref())
 }
 
 /// `dembreak summary DIR [--json]`: the metrics of every simulation file of `DIR` and of each
@@ -337,7 +337,8 @@ pub fn sim(scene_file: &Path, out: Option<PathBuf>, threads: usize) -> Result<Si
         })
         .collect();
     if let Some(d) = &out {
-        std::fs::create_dir_all(d).map_err(|e| format!("{}: cannot create: {e}", d.display()))?;
+        std::fs::create_dir_all(d)
+            .map_err(|e| Error::input(format!("{}: cannot create: {e}", d.display())))?;
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(runner::thread_count(threads))
