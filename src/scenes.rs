@@ -30,15 +30,13 @@ pub fn read_packing(dir: &Path, name: &str) -> Result<Packing, Error> {
     let plain = dir.join(format!("{name}.xyzr"));
     let gz = dir.join(format!("{name}.xyzr.gz"));
     let text = if plain.exists() {
-        std::fs::read_to_string(&plain)
-            .map_err(|e| Error::input(format!("{}: {e}", plain.display())))?
+        std::fs::read_to_string(&plain).map_err(|e| Error::io(&plain, e))?
     } else {
-        let f =
-            std::fs::File::open(&gz).map_err(|e| Error::input(format!("{}: {e}", gz.display())))?;
+        let f = std::fs::File::open(&gz).map_err(|e| Error::io(&gz, e))?;
         let mut s = String::new();
         flate2::read::GzDecoder::new(f)
             .read_to_string(&mut s)
-            .map_err(|e| Error::input(format!("{}: {e}", gz.display())))?;
+            .map_err(|e| Error::io(&gz, e))?;
         s
     };
     let mut spheres = Vec::new();
@@ -61,7 +59,7 @@ pub fn read_packing(dir: &Path, name: &str) -> Result<Packing, Error> {
     }
     let zt = dir.join(format!("{name}.ztop"));
     let z_top = std::fs::read_to_string(&zt)
-        .map_err(|e| Error::input(format!("{}: {e}", zt.display())))?
+        .map_err(|e| Error::io(&zt, e))?
         .trim()
         .parse::<f64>()
         .map_err(|e| Error::input(format!("{}: {e}", zt.display())))?;
@@ -107,10 +105,9 @@ pub fn peer_oedometer(n: usize) -> Result<World, Error> {
 /// oedometer, under 1e-3 of the smallest contact overlap), radii are written exactly.
 pub fn write_packing(dir: &Path, name: &str, pk: &Packing) -> Result<(), Error> {
     use std::io::Write;
-    std::fs::create_dir_all(dir).map_err(|e| Error::input(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(&dir, e))?;
     let path = dir.join(format!("{name}.xyzr.gz"));
-    let f = std::fs::File::create(&path)
-        .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
+    let f = std::fs::File::create(&path).map_err(|e| Error::io(&path, e))?;
     let mut gz = flate2::write::GzEncoder::new(f, flate2::Compression::best());
     let mut text = String::with_capacity(pk.spheres.len() * 64);
     for s in &pk.spheres {
@@ -121,10 +118,9 @@ pub fn write_packing(dir: &Path, name: &str, pk: &Packing) -> Result<(), Error> 
     }
     gz.write_all(text.as_bytes())
         .and_then(|_| gz.finish().map(|_| ()))
-        .map_err(|e| Error::input(format!("{}: {e}", path.display())))?;
+        .map_err(|e| Error::io(&path, e))?;
     let zt = dir.join(format!("{name}.ztop"));
-    std::fs::write(&zt, format!("{:e}\n", pk.z_top))
-        .map_err(|e| Error::input(format!("{}: {e}", zt.display())))
+    std::fs::write(&zt, format!("{:e}\n", pk.z_top)).map_err(|e| Error::io(&zt, e))
 }
 
 /// Compressive stress on a plane wall, Pa: -(F · n) / `area`, with F the force exerted by the

@@ -117,8 +117,7 @@ impl Manifest {
     /// Reads `<dir>/manifest.json`.
     pub fn read(dir: &Path) -> Result<Self, Error> {
         let p = dir.join(MANIFEST);
-        let text =
-            fs::read_to_string(&p).map_err(|e| Error::input(format!("{}: {e}", p.display())))?;
+        let text = fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
         serde_json::from_str(&text).map_err(|e| Error::input(format!("{}: {e}", p.display())))
     }
 }
