@@ -105,7 +105,7 @@ pub fn peer_oedometer(n: usize) -> Result<World, Error> {
 /// oedometer, under 1e-3 of the smallest contact overlap), radii are written exactly.
 pub fn write_packing(dir: &Path, name: &str, pk: &Packing) -> Result<(), Error> {
     use std::io::Write;
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(&dir, e))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let path = dir.join(format!("{name}.xyzr.gz"));
     let f = std::fs::File::create(&path).map_err(|e| Error::io(&path, e))?;
     let mut gz = flate2::write::GzEncoder::new(f, flate2::Compression::best());

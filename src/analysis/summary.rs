@@ -533,7 +533,7 @@ fn set_fractal(out: &mut SimulationSummary, f: &FractalFit) {
 
 /// The `*.h5` files of a folder (not its subfolders, not hidden files), sorted by name.
 pub fn simulation_files(dir: &Path) -> Result<Vec<PathBuf>, Error> {
-    let rd = std::fs::read_dir(dir).map_err(|e| Error::io(&dir, e))?;
+    let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
     let mut files: Vec<PathBuf> = rd
         .filter_map(|e| e.ok())
         .map(|e| e.path())

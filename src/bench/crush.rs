@@ -102,7 +102,7 @@ pub fn make_crush_checkpoint(dir: &Path, mut log: impl FnMut(&str)) -> Result<Pa
             )));
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(&dir, e))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let path = dir.join("crush.ckpt");
     sim.save_checkpoint(&path)?;
     Ok(path)

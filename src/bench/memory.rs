@@ -72,7 +72,7 @@ pub fn memory_run(
                 &steps.to_string(),
             ])
             .output()
-            .map_err(|e| Error::io(&exe, e))?;
+            .map_err(|e| Error::io(exe, e))?;
         if !o.status.success() {
             return Err(Error::Failed(format!(
                 "memory child for scene {}: {}",

@@ -248,7 +248,7 @@ pub fn write_job(file: &Path, out: &Path, o: &SlurmOptions) -> Result<SlurmJob, 
     check_folder(&c, out, false, false)?;
     std::fs::create_dir_all(out.join("slurm-logs"))
         .map_err(|e| Error::input(format!("{}: cannot create: {e}", out.display())))?;
-    let out = out.canonicalize().map_err(|e| Error::io(&out, e))?;
+    let out = out.canonicalize().map_err(|e| Error::io(out, e))?;
     let exe = match &o.dembreak {
         Some(p) => p.clone(),
         None => {

@@ -255,7 +255,7 @@ impl BenchMode {
 fn write_json_out(path: &Option<PathBuf>, doc: serde_json::Value) -> Result<(), Error> {
     if let Some(p) = path {
         let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::input(e.to_string()))?;
-        std::fs::write(p, text + "\n").map_err(|e| Error::io(&p, e))?;
+        std::fs::write(p, text + "\n").map_err(|e| Error::io(p, e))?;
         eprintln!("wrote {}", p.display());
     }
     Ok(())

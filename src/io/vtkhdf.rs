@@ -489,7 +489,7 @@ pub struct ExportReport {
 /// an error; a file that fails is listed in the report and the others are still written.
 pub fn export_folder(dir: &Path) -> std::result::Result<ExportReport, Error> {
     let mut files: Vec<PathBuf> = fs::read_dir(dir)
-        .map_err(|e| Error::io(&dir, e))?
+        .map_err(|e| Error::io(dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "h5"))
         .collect();
