@@ -5,9 +5,11 @@
 //! pairs in the same (sorted) order, so every force sum is taken in the same order; pairs that
 //! do not touch contribute exact zeros.
 
-use super::world::{SiblingRelease, World};
+use super::release::SiblingRelease;
+use super::world::World;
 use crate::dynamics::{IntegrationParameters, Material, ParticleSet};
-use crate::geometry::Wall;
+use crate::error::InvalidValue;
+use crate::geometry::{PairKey, Wall};
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -22,8 +24,8 @@ pub struct WorldState {
     pub material: Material,
     /// Integration parameters.
     pub params: IntegrationParameters,
-    /// Pair keys `(i << 32) | j` with tangential history.
-    pub pair_keys: Vec<u64>,
+    /// Keys of the listed pairs with tangential history (serialized as `(i << 32) | j`).
+    pub pair_keys: Vec<PairKey>,
     /// Tangential history per pair (empty without friction), m.
     pub pair_shear: Vec<Vec3>,
     /// Sphere–wall tangential history.
@@ -57,7 +59,7 @@ impl World {
     }
 
     /// A world continuing from `s`.
-    pub fn from_state(s: WorldState) -> Result<World, String> {
+    pub fn from_state(s: WorldState) -> Result<World, InvalidValue> {
         let mut w = World::new(s.material, s.params, s.walls)?;
         w.particles = s.particles;
         w.pairs.keys = s.pair_keys;
