@@ -4,10 +4,11 @@
 # a temporary folder), then
 #   1. runs tests/data/tiny-campaign.yaml locally, and as a job array of `dembreak slurm`;
 #      the results must be bitwise equal (scripts/compare_runs.py);
-#   2. submits it again into a fresh folder, kills one array task mid-run (after 2 of its 3
-#      stages) with scancel,
-#      checks that `dembreak status` calls it interrupted, resubmits that task alone, and
-#      compares again.
+#   2. submits the same campaign with 0.05 MPa stages (30 instead of 3, so that a task is
+#      still running for about a second after its 1 MPa snapshot whatever the release model
+#      or the machine's speed) into a fresh folder, kills one array task mid-run (at its 1 MPa
+#      snapshot, 20 of its 30 stages done) with scancel, checks that `dembreak status` calls
+#      it interrupted, resubmits that task alone, and compares with a local run of it.
 # Stops the daemons it started (by their process ids) at the end.
 #
 # Usage: bash scripts/slurm-check.sh   (env DEMBREAK_BIN: the dembreak to test, default
@@ -118,19 +119,23 @@ say "dembreak summary on the array's folder: $(wc -l <"$W/summary.txt") lines"
 "$ROOT/scripts/python" "$ROOT/scripts/compare_runs.py" "$W/local" "$W/array" | sed 's/^/  /'
 [ "${PIPESTATUS[0]}" -eq 0 ] || fail "the job array's results differ from the local run"
 
-# 2. Kill one array task mid-run, resubmit it.
-"$BIN" slurm "$CAMPAIGN" --out "$W/killed" --cpus-per-task 1 --time 10:00 >/dev/null
+# 2. Kill one array task mid-run, resubmit it. The campaign with 0.05 MPa stages: after the
+# 1 MPa snapshot ten stages remain, so the task is surely still running when scancel comes.
+LONG=$W/tiny-long.yaml
+sed 's/^    stress_increment: 0.5e6$/    stress_increment: 0.05e6/' "$CAMPAIGN" >"$LONG"
+grep -q "stress_increment: 0.05e6" "$LONG" || fail "could not make the 0.05 MPa-stage campaign from $CAMPAIGN"
+"$BIN" run "$LONG" --out "$W/local-long" --threads 1 --log >"$W/local-long.log" 2>&1 || fail "local run of $LONG: $(tail -3 "$W/local-long.log")"
+"$BIN" slurm "$LONG" --out "$W/killed" --cpus-per-task 1 --time 10:00 >/dev/null
 job=$(sbatch --parsable "$W/killed/tiny.sbatch")
 victim=2
-name=$(sed -n "$(( victim + 2 ))p" < <("$BIN" validate "$CAMPAIGN") | awk '{print $1}')
-# Mid-run: once its 1 MPa snapshot is written (2 of its 3 stages done, checkpoint saved).
+name=$(sed -n "$(( victim + 2 ))p" < <("$BIN" validate "$LONG") | awk '{print $1}')
+# Mid-run: once its 1 MPa snapshot is written (20 of its 30 stages done, checkpoint saved).
 mid=$W/killed/$name.h5.d/snap-0001.h5
 for _ in $(seq 1200); do
   [ -e "$mid" ] && break
   sleep 0.1
 done
 [ -e "$mid" ] || fail "task $victim ($name) never reached its 1 MPa snapshot"
-sleep 0.5
 scancel "${job}_${victim}"
 say "scancel ${job}_${victim} ($name) after its 1 MPa snapshot"
 for _ in $(seq 300); do
@@ -142,14 +147,14 @@ line=$("$BIN" status "$W/killed" | grep "^$name ")
 say "after scancel: $line"
 case "$line" in
   *interrupted*) ;;
-  *) fail "$name should be interrupted after scancel" ;;
+  *) fail "$name should be interrupted after scancel (it ended first: its last ten stages took less than the scancel)" ;;
 esac
 t0=$(date +%s)
 sbatch --wait --array="$victim" "$W/killed/tiny.sbatch" || fail "resubmitted task $victim failed"
 say "task $victim resubmitted and finished ($(( $(date +%s) - t0 )) s)"
 grep -h "$name: resumed from checkpoint" "$W"/killed/slurm-logs/* | sed 's/^/  /' || fail "task $victim did not resume from its checkpoint"
 "$BIN" status "$W/killed" | sed 's/^/  /'
-"$ROOT/scripts/python" "$ROOT/scripts/compare_runs.py" "$W/local" "$W/killed" | sed 's/^/  /'
+"$ROOT/scripts/python" "$ROOT/scripts/compare_runs.py" "$W/local-long" "$W/killed" | sed 's/^/  /'
 [ "${PIPESTATUS[0]}" -eq 0 ] || fail "the resumed array's results differ from the local run"
 say "PASSED: $sims simulations as a Slurm job array, and with task $victim killed and resubmitted, bitwise equal to the local run"
 rm -rf "$W"
