@@ -333,17 +333,9 @@ pub fn compression_law_slope(weibull_modulus: f64, size_effect: SizeEffect) -> O
     Some(1.0 / (2.0 * b))
 }
 
-/// Index of the size class of diameter `d` for original diameter `d0`:
-/// k = round(3 log2(d0 / d)), so that class k has diameter d0 2^(-k/3) (a fragment of a
-/// two-way split is 2^(-1/3) times its parent); 0 for d >= d0.
-pub fn size_class(d0: f64, d: f64) -> u32 {
-    let k = (3.0 * (d0 / d).log2()).round();
-    if k > 0.0 {
-        k as u32
-    } else {
-        0
-    }
-}
+/// The size class index k = round(3 log2(d0 / d)) (class diameter d0 2^(-k/3)); one
+/// definition, that of the snapshots' `/sizes` (`oedometer::snapshot::size_class`).
+pub use crate::oedometer::snapshot::size_class;
 
 /// Size classes of a population of diameters (m): (class diameters d0 2^(-k/3) in descending
 /// order, counts), only classes that hold particles.

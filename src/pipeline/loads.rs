@@ -1,7 +1,7 @@
 //! Per-particle loads from the last force evaluation: the average stress tensor, the largest
 //! normal contact force and the number of contacts. The tensor is the sum of
 //! [`crate::breakage::stress_from_contacts`], taken with the same [`StressSum`] from the
-//! contact arms (tests/core_stress.rs checks the two against each other on a loaded packing).
+//! contact arms (tests/it/core_stress.rs checks the two against each other on a loaded packing).
 
 use super::world::World;
 use crate::breakage::StressSum;
