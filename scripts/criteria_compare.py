@@ -8,7 +8,8 @@ characteristic stresses from the stored stress tensor and contact forces:
 q (octahedral shear), p (mean), sigma1 (major principal) and Fmax/d^2, and divides each by
 that criterion's nominal strength at the particle's size,
 k_c * fmax_strength * (d / d_ref)^(-3/m) (the surface size effect: -2/m), with the
-diametric factors k = 0.900, 0.637, 1.910, 1 and the run's own fmax_strength, d_ref and m.
+diametric factors k = 0.900, 0.637, 1.910, 1 (from `dembreak summary --json`) and the run's
+own fmax_strength, d_ref and m.
 The ratios have no Weibull scatter: they say how close a grain of that size is to breaking
 under each criterion in the same packing, so the criteria can be compared where the run
 was made with only one of them.
@@ -22,19 +23,13 @@ the file (relative 1e-9); exits 1 if it does not.
 """
 
 import argparse
-import math
 import sys
 
 import h5py
 import numpy as np
 
-from dembreak_py import config_value
+from dembreak_py import config_value, file_summary
 
-# Diametric-compression factors: a sphere between two opposite forces F has these
-# characteristic stresses times F / d^2 (docs/physics.md). They are Rust's
-# `Criterion::diametric_factor` (src/breakage/criteria.rs), which the files do not record
-# (yet): a change there must be made here too.
-FACTOR = {"q": math.sqrt(2.0) / 3.0 * 6.0 / math.pi, "p": 2.0 / math.pi, "sigma1": 6.0 / math.pi, "fmax": 1.0}
 ORDER = ["q", "p", "sigma1", "fmax"]
 
 
@@ -80,6 +75,10 @@ def main():
         cfg = cfg.decode()
     own = str(f.attrs["criterion"])
     m = float(f.attrs["weibull_modulus"])  # root attribute (docs/hdf5-layout.md)
+    # Diametric-compression factors k (a sphere between two opposite forces F has these
+    # characteristic stresses times F / d^2): Rust's `Criterion::diametric_factor`, read from
+    # `dembreak summary --json` (`diametric_factors`).
+    factor = file_summary(args.file)["diametric_factors"]
     s_ref = float(config_value(cfg, "fmax_strength"))
     d_ref = float(config_value(cfg, "reference_diameter"))
     exponent = -3.0 / m if config_value(cfg, "size_effect") == "volume" else -2.0 / m
@@ -100,7 +99,7 @@ def main():
     gen = part["generation"][:]
     coord = part["coordination"][:]
     size = (d / d_ref) ** exponent
-    ratio = {c: stress[c] / (FACTOR[c] * s_ref * size) for c in ORDER}
+    ratio = {c: stress[c] / (factor[c] * s_ref * size) for c in ORDER}
 
     print(f"{args.file} snapshot {name}: sigma_v {snap.attrs['sigma_v'] / 1e6:.3f} MPa, "
           f"{len(d)} particles, run criterion {own}")

@@ -14,6 +14,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -88,6 +89,16 @@ def summary(folder, files=None):
         return read_summary_json(cached)
     return json.loads(subprocess.run([dembreak_bin(), "summary", folder, "--json"], check=True,
                                      capture_output=True, text=True).stdout)
+
+
+def file_summary(path):
+    """The object of `dembreak summary --json` for the one HDF5 file `path` (the command run
+    on a temporary folder that links to it alone, so no other file is analysed)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        os.symlink(os.path.abspath(path), os.path.join(tmp, os.path.basename(path)))
+        out = json.loads(subprocess.run([dembreak_bin(), "summary", tmp, "--json"], check=True,
+                                        capture_output=True, text=True).stdout)
+    return out[0]
 
 
 def finite(xs):

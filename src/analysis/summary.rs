@@ -84,6 +84,11 @@ pub struct SimulationSummary {
     /// Initial Weibull strength sigma0(d0) of the criterion (k * fmax_strength at the
     /// reference diameter, scaled to the grain diameter), Pa.
     pub initial_strength_pa: Option<f64>,
+    /// The diametric-compression factor k of every criterion (its characteristic stress of a
+    /// sphere between two opposite forces F, over F/d^2; `Criterion::diametric_factor`), by
+    /// criterion name: q 0.900, p 0.637, sigma1 1.910, fmax 1. The same for every run; here so
+    /// that scripts read the factors instead of copying them.
+    pub diametric_factors: BTreeMap<String, f64>,
     /// Snapshot nearest the yield stress.
     pub yield_snapshot: Option<u32>,
     /// Its vertical stress, Pa.
@@ -357,6 +362,10 @@ fn fill_run(out: &mut SimulationSummary, header: &crate::io::FileHeader) -> Scen
     let d0 = cfg.sample.diameter;
     let n0 = cfg.sample.n_particles as u64;
     out.n_particles_initial = Some(n0);
+    out.diametric_factors = Criterion::ALL
+        .iter()
+        .map(|c| (c.name().to_string(), c.diametric_factor()))
+        .collect();
     out.initial_strength_pa = WeibullStrength::for_criterion(
         b.criterion,
         b.fmax_strength,
