@@ -1,24 +1,47 @@
 #!/usr/bin/env python3
-"""results/paper-density: q seed 1 of the paper study with density scaling x100 against the
-committed x1000 runs (seeds 1 and 3), from their compact records (scripts/compact.py): e and N
-at the recorded stage nearest each stress, and the steps each run took to 15.7 MPa.
+"""results/paper-density: q of the paper study with density scaling x100 against the
+committed x1000 runs of the same seeds, from their compact records (scripts/compact.py): e and
+N at the recorded stage nearest each stress, and the steps each run took to a common stress.
 
 Usage: scripts/python scripts/density_compare.py   (from the repository root; Markdown on stdout)
 """
-import json, numpy as np
-def load(p):
-    s = json.load(open(p))["series"]
-    return np.array(s["sigma_v"]), np.array(s["void_ratio"]), np.array(s["n_particles"]), np.array(s["steps"])
-a = load("results/paper/runs/paper/q-m3.3-s1.run.json")      # x1000, seed 1
-b = load("results/paper-density/q-m3.3-s1-x100.run.json")   # x100, seed 1
-c = load("results/paper/runs/paper/q-m3.3-s3.run.json")      # x1000, seed 3
-def at(r, x):
-    i = int(np.argmin(abs(r[0] - x * 1e6))); return r[1][i], r[2][i], r[0][i] / 1e6
-print("| sigma_v (MPa) | e x1000 s1 | e x100 s1 | e x1000 s3 | N x1000 s1 | N x100 s1 | N x1000 s3 |")
-print("|---|---|---|---|---|---|---|")
-for x in (2.5, 5, 7.5, 10, 12.5, 15):
-    ea, na, _ = at(a, x); eb, nb, _ = at(b, x); ec, nc, _ = at(c, x)
-    print(f"| {x} | {ea:.4f} | {eb:.4f} | {ec:.4f} | {na} | {nb} | {nc} |")
-for r, n in ((a, "x1000 s1"), (b, "x100 s1")):
-    m = r[0] <= 15.7e6
-    print(n, "steps to 15.7 MPa:", int(r[3][m][-1]))
+import json
+import os
+
+import numpy as np
+
+SEEDS = [1, 3]
+X1000 = "results/paper/runs/paper/q-m3.3-s{}.run.json"
+X100 = "results/paper-density/q-m3.3-s{}-x100.run.json"
+
+
+def load(path):
+    s = json.load(open(path))["series"]
+    return {k: np.array(s[k]) for k in ("sigma_v", "void_ratio", "n_particles", "steps")}
+
+
+def at(run, mpa):
+    i = int(np.argmin(abs(run["sigma_v"] - mpa * 1e6)))
+    return run["void_ratio"][i], run["n_particles"][i]
+
+
+def main():
+    pairs = [(s, load(X1000.format(s)), load(X100.format(s))) for s in SEEDS if os.path.exists(X100.format(s))]
+    head = " | ".join(f"e x1000 s{s} | e x100 s{s}" for s, _, _ in pairs)
+    headn = " | ".join(f"N x1000 s{s} | N x100 s{s}" for s, _, _ in pairs)
+    print(f"| sigma_v (MPa) | {head} | {headn} |")
+    print("|---" * (1 + 4 * len(pairs)) + "|")
+    for x in (2.5, 5, 7.5, 10, 12.5, 15):
+        es = " | ".join("%.4f | %.4f" % (at(a, x)[0], at(b, x)[0]) for _, a, b in pairs)
+        ns = " | ".join("%d | %d" % (at(a, x)[1], at(b, x)[1]) for _, a, b in pairs)
+        print(f"| {x} | {es} | {ns} |")
+    print()
+    for s, a, b in pairs:
+        top = min(a["sigma_v"].max(), b["sigma_v"].max())
+        steps = [int(r["steps"][r["sigma_v"] <= top][-1]) for r in (a, b)]
+        print(f"- seed {s}: steps to {top / 1e6:.2f} MPa (the lower of the two ends): x1000 {steps[0]}, "
+              f"x100 {steps[1]} ({steps[1] / steps[0]:.2f} times)")
+
+
+if __name__ == "__main__":
+    main()
