@@ -96,9 +96,7 @@ def file_summary(path):
     on a temporary folder that links to it alone, so no other file is analysed)."""
     with tempfile.TemporaryDirectory() as tmp:
         os.symlink(os.path.abspath(path), os.path.join(tmp, os.path.basename(path)))
-        out = json.loads(subprocess.run([dembreak_bin(), "summary", tmp, "--json"], check=True,
-                                        capture_output=True, text=True).stdout)
-    return out[0]
+        return summary(tmp)[0]
 
 
 def finite(xs):
