@@ -84,6 +84,16 @@ fn export_of_a_killed_run_opens_with_every_finished_snapshot() {
     let _g = serial();
     let dir = tmpdir("killed");
     let f = campaign(&dir, "fmax");
+    // Loading on to 4 MPa (and up to 5000 particles), so that the run has seconds of stages
+    // left after its 1 MPa snapshot: the kill below cannot come after its end, however fast
+    // the machine. It is killed long before 4 MPa, so the longer schedule costs nothing.
+    let yaml = std::fs::read_to_string(&f)
+        .unwrap()
+        .replace("max_stress: 1.5e6", "max_stress: 4.0e6")
+        .replace("max_particles: 400", "max_particles: 5000");
+    assert!(yaml.contains("max_stress: 4.0e6") && yaml.contains("max_particles: 5000"));
+    std::fs::write(&f, yaml).unwrap();
+    let log = std::fs::File::create(dir.join("run.log")).unwrap();
     let mut child = bin()
         .args([
             "run",
@@ -96,7 +106,7 @@ fn export_of_a_killed_run_opens_with_every_finished_snapshot() {
         ])
         .current_dir(&dir)
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(log)
         .spawn()
         .unwrap();
     // Kill it once its second snapshot (1 MPa) is in place and before it finishes.
@@ -113,15 +123,20 @@ fn export_of_a_killed_run_opens_with_every_finished_snapshot() {
     let finished = child.try_wait().unwrap().is_some();
     child.kill().ok();
     child.wait().unwrap();
-    assert!(!finished, "the run finished before it could be killed");
+    let log = std::fs::read_to_string(dir.join("run.log")).unwrap_or_default();
+    assert!(!finished, "the run ended before it could be killed:\n{log}");
     std::thread::sleep(Duration::from_millis(100));
     let h5 = dir.join("o/fmax-m3.3-s1.h5");
     let header = dembreak::io::read_header(&h5).unwrap();
     assert_eq!(header.status, dembreak::io::Status::Running);
-    assert_eq!(
-        header.snapshots,
-        vec![0, 1],
-        "killed between the 1 MPa and the last snapshot"
+    // Killed after the 1 MPa snapshot and before the last (4 MPa); how many of the 2 and
+    // 3 MPa ones it wrote in between depends on the machine's speed.
+    assert!(
+        header.snapshots.len() >= 2
+            && header.snapshots.len() < 5
+            && header.snapshots[..2] == [0, 1],
+        "killed between the 1 MPa and the last snapshot: {:?}\n{log}",
+        header.snapshots
     );
     let o = bin()
         .args(["export", "o"])
