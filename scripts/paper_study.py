@@ -35,7 +35,7 @@ PAPER = {
     "final fractal dimension D": {"q": "~2.5", "fmax": "~2.5", "sigma1": "> 3, not linear",
                                   "p": "none (uniform)"},
     "D range (mm)": {c: "" for c in CRITERIA},
-    "final stress (MPa)": {"q": "45", "fmax": "", "sigma1": "", "p": "17"},
+    "stress reached in equilibrium (MPa)": {"q": "45", "fmax": "", "sigma1": "", "p": "17"},
     "final particle count": {c: "~25 000 late" for c in CRITERIA},
     "mass finer than 1.26 mm at >= 17 MPa (%)": {"q": "", "fmax": "", "sigma1": "",
                                                  "p": "> 90"},
@@ -72,6 +72,27 @@ def finer_than(s, d_mm=1.26, at_pa=17e6):
     return None
 
 
+def series(s):
+    """The compact record's series of run s (None without one)."""
+    if not s["_compact"]:
+        return None
+    with open(s["_compact"]) as f:
+        return json.load(f)["series"]
+
+
+def reached(s):
+    """(stress, Pa, of the last stage at equilibrium; the recorded stress of the last stage):
+    `equilibrium_stress_pa` of the summary, or for a summary written before it existed the
+    last row of the run's series flagged at equilibrium. A guard that stops a run inside a
+    stage leaves that stage's stress a transient (docs/analysis.md, Run facts)."""
+    eq = s.get("equilibrium_stress_pa")
+    if eq is None and series(s):
+        ser = series(s)
+        rows = [x for x, ok in zip(ser["sigma_v"], ser["equilibrium"]) if ok]
+        eq = rows[-1] if rows else None
+    return eq, s.get("final_stress_pa")
+
+
 def measures(s):
     """The table's measures of one run (None where the run has no value)."""
     d = s.get("fractal_dimension")
@@ -88,7 +109,7 @@ def measures(s):
         "NCL R^2": s.get("ncl_r2"),
         "final fractal dimension D": d,
         "D range (mm)": rng,
-        "final stress (MPa)": mpa(s.get("final_stress_pa")),
+        "stress reached in equilibrium (MPa)": mpa(reached(s)[0]),
         "final particle count": s.get("n_particles"),
         "mass finer than 1.26 mm at >= 17 MPa (%)": None if ft is None else ft[0],
     }
@@ -131,9 +152,12 @@ def table(results):
         ps = particle_steps(s)
         total_wall += s.get("wall_s") or 0
         total_ps += ps or 0
-        stops.append("%s (%s): %s at %.2f MPa, N %d, %.0f s, %s particle-steps" % (
+        eq, last = reached(s)
+        where = "%.2f MPa" % (last / 1e6) if eq == last or eq is None else (
+            "%.2f MPa in equilibrium (the cut stage recorded %.2f)" % (eq / 1e6, last / 1e6))
+        stops.append("%s (%s): %s at %s, N %d, %.0f s, %s particle-steps" % (
             s["name"], os.path.basename(os.path.dirname(s["_compact"] or s["file"])),
-            s.get("stop_reason") or s.get("status"), s["final_stress_pa"] / 1e6,
+            s.get("stop_reason") or s.get("status"), where,
             s["n_particles"], s.get("wall_s") or 0, "%.3g" % ps if ps else "-"))
     stops.append("total: %.0f s of wall time (one core each), %.3g particle-steps"
                  % (total_wall, total_ps))
@@ -143,10 +167,9 @@ def table(results):
 def particle_steps(s):
     """Sum over stages of N_stage x the stage's steps (as scripts/speed_vs_error.py counts
     the cost), from the compact record; None without one."""
-    if not s["_compact"]:
+    ser = series(s)
+    if ser is None:
         return None
-    with open(s["_compact"]) as f:
-        ser = json.load(f)["series"]
     prev, total = 0, 0.0
     for n, st in zip(ser["n_particles"], ser["steps"]):
         total += n * (st - prev)

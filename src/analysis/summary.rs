@@ -138,6 +138,18 @@ pub struct SimulationSummary {
     /// Void ratio of the last stage with the plain sum of sphere volumes (null in files
     /// written before it was recorded).
     pub final_void_ratio_nominal: Option<f64>,
+    /// Vertical stress of the last stage that reached equilibrium, Pa. A run that a guard
+    /// stops inside a stage (the time step or the particle count in the middle of an
+    /// avalanche) records that stage short of equilibrium, and its `final_stress_pa` is then
+    /// a transient: the fragments' release can push the platen's stress far past the target
+    /// (a paper-study run stopped at a recorded 29.8 MPa in the stage to 21.4 MPa). This is
+    /// the stress the sample last carried in equilibrium; equal to `final_stress_pa` when the
+    /// last stage reached equilibrium; null when no stage did.
+    pub equilibrium_stress_pa: Option<f64>,
+    /// Void ratio at that stage (solid volume net of overlaps).
+    pub equilibrium_void_ratio: Option<f64>,
+    /// Particle count at that stage.
+    pub equilibrium_n_particles: Option<u64>,
     /// Stages recorded short of equilibrium (left out of the yield and NCL fits).
     pub n_stages_not_equilibrium: usize,
     /// Particle count at the last stage.
@@ -188,7 +200,7 @@ pub struct GroupSummary {
 }
 
 /// The metrics averaged in a group (keys of [`GroupSummary::mean`]).
-pub const GROUP_METRICS: [&str; 13] = [
+pub const GROUP_METRICS: [&str; 16] = [
     "yield_stress_pa",
     "yield_normalised_stress",
     "yield_mean_coordination",
@@ -199,6 +211,9 @@ pub const GROUP_METRICS: [&str; 13] = [
     "work_surface_slope_j_m2",
     "work_surface_r2",
     "final_stress_pa",
+    "equilibrium_stress_pa",
+    "equilibrium_void_ratio",
+    "equilibrium_n_particles",
     "n_particles",
     "n_broken",
     "wall_s",
@@ -218,6 +233,9 @@ impl SimulationSummary {
             "work_surface_slope_j_m2" => self.work_surface_slope_j_m2,
             "work_surface_r2" => self.work_surface_r2,
             "final_stress_pa" => self.final_stress_pa,
+            "equilibrium_stress_pa" => self.equilibrium_stress_pa,
+            "equilibrium_void_ratio" => self.equilibrium_void_ratio,
+            "equilibrium_n_particles" => self.equilibrium_n_particles.map(|v| v as f64),
             "n_particles" => self.n_particles.map(|v| v as f64),
             "n_broken" => self.n_broken.map(|v| v as f64),
             "wall_s" => self.wall_s,
@@ -395,6 +413,11 @@ fn fill_series<'r>(out: &mut SimulationSummary, rows: &'r [SeriesRow]) -> Vec<&'
     // The yield and NCL fits use the stages that reached equilibrium only.
     let eq_rows: Vec<&SeriesRow> = rows.iter().filter(|r| r.equilibrium).collect();
     out.n_stages_not_equilibrium = rows.len() - eq_rows.len();
+    if let Some(last) = eq_rows.last() {
+        out.equilibrium_stress_pa = Some(last.sigma_v);
+        out.equilibrium_void_ratio = Some(last.void_ratio);
+        out.equilibrium_n_particles = Some(last.n_particles);
+    }
     if out.n_stages_not_equilibrium > 0 {
         out.notes.push(format!(
             "{} stage(s) recorded short of equilibrium, left out of the yield and NCL fits",
@@ -639,7 +662,7 @@ fn fmt_mean_std(g: &GroupSummary, key: &str, scale: f64, decimals: usize) -> Str
 }
 
 /// Column headers of the table.
-const COLUMNS: [&str; 20] = [
+const COLUMNS: [&str; 21] = [
     "name",
     "crit",
     "m",
@@ -649,6 +672,7 @@ const COLUMNS: [&str; 20] = [
     "N",
     "broken",
     "sigma_end_MPa",
+    "sigma_eq_MPa",
     "sigma_y_MPa",
     "cs_y/s0",
     "Z_y",
@@ -683,6 +707,7 @@ pub fn summary_table(sims: &[SimulationSummary], groups: &[GroupSummary]) -> Str
             s.n_particles.map_or("-".into(), |v| v.to_string()),
             s.n_broken.map_or("-".into(), |v| v.to_string()),
             fmt_opt(s.final_stress_pa, 1e-6, 2),
+            fmt_opt(s.equilibrium_stress_pa, 1e-6, 2),
             fmt_opt(s.yield_stress_pa, 1e-6, 2),
             fmt_opt(s.yield_normalised_stress, 1.0, 3),
             fmt_opt(s.yield_mean_coordination, 1.0, 2),
@@ -710,6 +735,7 @@ pub fn summary_table(sims: &[SimulationSummary], groups: &[GroupSummary]) -> Str
             fmt_mean_std(g, "n_particles", 1.0, 0),
             fmt_mean_std(g, "n_broken", 1.0, 0),
             fmt_mean_std(g, "final_stress_pa", 1e-6, 2),
+            fmt_mean_std(g, "equilibrium_stress_pa", 1e-6, 2),
             fmt_mean_std(g, "yield_stress_pa", 1e-6, 2),
             fmt_mean_std(g, "yield_normalised_stress", 1.0, 3),
             fmt_mean_std(g, "yield_mean_coordination", 1.0, 2),

@@ -351,6 +351,20 @@ fn population(sigma: f64, sigma_y: f64, n0: usize) -> Vec<u32> {
 /// snapshots every 1 MPa with the [`population`] and characteristic stresses
 /// 0.3 sigma0 (sigma / sigma_y) (d0 / d).
 fn write_synthetic(dir: &Path, criterion: Criterion, seed: u64, sigma_y: f64) -> Synthetic {
+    write_synthetic_stopped(dir, criterion, seed, sigma_y, false)
+}
+
+/// [`write_synthetic`], and with `cut` one more row as a guard leaves it when it stops a run
+/// inside a stage in the middle of an avalanche: short of equilibrium, its stress 1.4 times
+/// the last stage's (the fragments' release pushing on the platen), e 0.004 higher, 361 more
+/// particles (the shape of the paper study's q seed 3: 21.2 MPa in equilibrium, 29.8 recorded).
+fn write_synthetic_stopped(
+    dir: &Path,
+    criterion: Criterion,
+    seed: u64,
+    sigma_y: f64,
+    cut: bool,
+) -> Synthetic {
     let mut cfg = SceneConfig {
         seed,
         ..Default::default()
@@ -425,8 +439,24 @@ fn write_synthetic(dir: &Path, criterion: Criterion, seed: u64, sigma_y: f64) ->
             snap_index += 1;
         }
     }
-    sim.write_main(&rows, Status::Done, "", "max_stress")
-        .unwrap();
+    let stop = if cut {
+        let last = *rows.last().unwrap();
+        rows.push(SeriesRow {
+            sigma_v: 1.4 * last.sigma_v,
+            void_ratio: last.void_ratio + 0.004,
+            void_ratio_nominal: last.void_ratio_nominal + 0.004,
+            equilibrium: false,
+            n_particles: last.n_particles + 361,
+            n_broken: last.n_broken + 361,
+            steps: last.steps + 75_000,
+            wall_s: last.wall_s + 5.0,
+            ..last
+        });
+        "min_time_step"
+    } else {
+        "max_stress"
+    };
+    sim.write_main(&rows, Status::Done, "", stop).unwrap();
     sim.consolidate().unwrap();
     Synthetic {
         name,
@@ -696,4 +726,65 @@ fn figures_script_writes_every_png() {
     if std::env::var_os("DEMBREAK_KEEP_FIGURES").is_none() {
         let _ = std::fs::remove_dir_all(&dir);
     }
+}
+
+#[test]
+fn a_run_stopped_inside_a_stage_reports_the_stress_it_last_carried_in_equilibrium() {
+    let _g = serial();
+    let dir = scratch("stopped");
+    let whole = write_synthetic_stopped(&dir, Criterion::Q, 1, 8.3e6, false);
+    let cut_dir = dir.join("cut");
+    std::fs::create_dir_all(&cut_dir).unwrap();
+    let cut = write_synthetic_stopped(&cut_dir, Criterion::Q, 1, 8.3e6, true);
+    let one = |d: &Path| -> serde_json::Value {
+        let v: serde_json::Value = serde_json::from_str(&summary_main(d, true).unwrap()).unwrap();
+        v.as_array().unwrap()[0].clone()
+    };
+    let (a, b) = (one(&dir), one(&cut_dir));
+    assert_eq!(a["name"], whole.name.as_str());
+    assert_eq!(b["name"], cut.name.as_str());
+    let f =
+        |o: &serde_json::Value, k: &str| o[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", o[k]));
+    println!(
+        "whole: final {} eq {} MPa; cut: final {} eq {} MPa, N {} (eq {}), e {} (eq {})",
+        f(&a, "final_stress_pa") * 1e-6,
+        f(&a, "equilibrium_stress_pa") * 1e-6,
+        f(&b, "final_stress_pa") * 1e-6,
+        f(&b, "equilibrium_stress_pa") * 1e-6,
+        f(&b, "n_particles"),
+        f(&b, "equilibrium_n_particles"),
+        f(&b, "final_void_ratio"),
+        f(&b, "equilibrium_void_ratio"),
+    );
+    // A run whose last stage reached equilibrium: the two stresses are the same row's.
+    assert_eq!(a["final_stress_pa"], a["equilibrium_stress_pa"]);
+    assert_eq!(a["final_void_ratio"], a["equilibrium_void_ratio"]);
+    assert_eq!(a["n_particles"], a["equilibrium_n_particles"]);
+    assert_eq!(a["n_stages_not_equilibrium"], 0);
+    // The cut run: the final figures are the cut row's, the equilibrium ones the whole run's
+    // last stage (20 MPa), and the fits, which use equilibrium stages only, do not move.
+    assert_eq!(b["n_stages_not_equilibrium"], 1);
+    assert_eq!(b["stop_reason"], "min_time_step");
+    assert!((f(&b, "final_stress_pa") - 28e6).abs() < 1.0);
+    assert_eq!(b["equilibrium_stress_pa"], a["final_stress_pa"]);
+    assert_eq!(b["equilibrium_void_ratio"], a["final_void_ratio"]);
+    assert_eq!(b["equilibrium_n_particles"], a["n_particles"]);
+    assert_eq!(f(&b, "n_particles"), f(&a, "n_particles") + 361.0);
+    for k in [
+        "yield_stress_pa",
+        "ncl_slope",
+        "ncl_r2",
+        "fractal_dimension",
+    ] {
+        assert_eq!(a[k], b[k], "{k}");
+    }
+    // The text table shows both stresses.
+    let text = summary_main(&cut_dir, false).unwrap();
+    println!("{text}");
+    let head: Vec<&str> = text.lines().next().unwrap().split_whitespace().collect();
+    let row: Vec<&str> = text.lines().nth(1).unwrap().split_whitespace().collect();
+    let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
+    assert_eq!(col("sigma_end_MPa"), "28.00");
+    assert_eq!(col("sigma_eq_MPa"), "20.00");
+    std::fs::remove_dir_all(&dir).ok();
 }

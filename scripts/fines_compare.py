@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""The paper study with the fines' inertia scaled (campaigns/paper-fines.yaml) against its
+unscaled twins (campaigns/paper.yaml), from the compact records the queue commits
+(results/paper/runs/<campaign>/<sim>.run.json, scripts/compact.py). For each pair: the first
+stage whose record differs (where the scaling starts to act: before it the two runs are
+bitwise the same), e and N at the recorded stage nearest each stress, the steps and wall time
+to the lower of the two final stresses, and each run's final state. Beside them, the seed
+spread of the unscaled runs of the same criterion (sample standard deviation of e over the
+seeds that reached that stress), the noise floor an error is read against.
+
+Usage: scripts/python scripts/fines_compare.py [RESULTS_RUNS_DIR]   (default results/paper/runs;
+Markdown on stdout)
+"""
+import glob
+import json
+import os
+import sys
+
+import numpy as np
+
+STRESSES = (10, 12.5, 15, 17.5, 20, 25, 30, 35, 40, 45)
+KEYS = ("sigma_v", "void_ratio", "n_particles", "steps", "wall_s")
+
+
+def load(path):
+    s = json.load(open(path))["series"]
+    return {k: np.array(s[k]) for k in KEYS}
+
+
+def at(run, mpa):
+    """e and N at the recorded stage nearest mpa, or None past the run's end."""
+    if run["sigma_v"].max() < mpa * 1e6 * 0.99:
+        return None
+    i = int(np.argmin(abs(run["sigma_v"] - mpa * 1e6)))
+    return run["void_ratio"][i], int(run["n_particles"][i])
+
+
+def first_difference(a, b):
+    """Index of the first row where the two records differ in anything but the wall clock."""
+    n = min(len(a["sigma_v"]), len(b["sigma_v"]))
+    for i in range(n):
+        if any(a[k][i] != b[k][i] for k in KEYS if k != "wall_s"):
+            return i
+    return None
+
+
+def main():
+    root = sys.argv[1] if len(sys.argv) > 1 else "results/paper/runs"
+    scaled = sorted(glob.glob(os.path.join(root, "paper-fines", "*.run.json")))
+    if not scaled:
+        sys.exit(f"no records in {root}/paper-fines")
+    for path in scaled:
+        sim = os.path.basename(path)[: -len(".run.json")]
+        twin = os.path.join(root, "paper", sim + ".run.json")
+        if not os.path.exists(twin):
+            print(f"- {sim}: no unscaled twin in {root}/paper yet\n")
+            continue
+        a, b = load(twin), load(path)
+        crit = sim.split("-")[0]
+        seeds = [load(p) for p in sorted(glob.glob(os.path.join(root, "paper", crit + "-m3.3-s*.run.json")))]
+        print(f"## {sim}: unscaled (paper) against fines scaled below 0.1 mm (paper-fines)\n")
+        d = first_difference(a, b)
+        if d is None:
+            print("- the two records are equal over the stages both hold")
+        else:
+            print(f"- first stage that differs: row {d}, sigma_v {a['sigma_v'][d] / 1e6:.3f} MPa "
+                  f"(unscaled N {a['n_particles'][d]}, scaled N {b['n_particles'][d]}); "
+                  "every earlier row is equal")
+        for tag, r in (("unscaled", a), ("scaled", b)):
+            print(f"- {tag}: ends at {r['sigma_v'][-1] / 1e6:.2f} MPa, N {r['n_particles'][-1]}, "
+                  f"e {r['void_ratio'][-1]:.4f}, {r['steps'][-1]} steps, {r['wall_s'][-1]:.0f} s")
+        top = min(a["sigma_v"].max(), b["sigma_v"].max())
+        cost = [(int(r["steps"][r["sigma_v"] <= top][-1]), float(r["wall_s"][r["sigma_v"] <= top][-1])) for r in (a, b)]
+        print(f"- to {top / 1e6:.2f} MPa (the lower end): steps {cost[0][0]} unscaled, {cost[1][0]} scaled "
+              f"({cost[1][0] / cost[0][0]:.2f} times); wall {cost[0][1]:.0f} s and {cost[1][1]:.0f} s\n")
+        print(f"| sigma_v (MPa) | e unscaled | e scaled | difference | seed sd of e (unscaled, n) | N unscaled | N scaled |")
+        print("|---|---|---|---|---|---|---|")
+        for x in STRESSES:
+            ea, eb = at(a, x), at(b, x)
+            if ea is None and eb is None:
+                continue
+            es = [v[0] for v in (at(r, x) for r in seeds) if v is not None]
+            sd = "%.4f (%d)" % (np.std(es, ddof=1), len(es)) if len(es) > 1 else "-"
+            fa = "%.4f" % ea[0] if ea else "-"
+            fb = "%.4f" % eb[0] if eb else "-"
+            diff = "%+.4f" % (eb[0] - ea[0]) if ea and eb else "-"
+            na = str(ea[1]) if ea else "-"
+            nb = str(eb[1]) if eb else "-"
+            print(f"| {x} | {fa} | {fb} | {diff} | {sd} | {na} | {nb} |")
+        print()
+
+
+if __name__ == "__main__":
+    main()
