@@ -95,6 +95,17 @@ def summaries(out, files):
     return by_name(summary(out, files))
 
 
+def settled(ser, n=None):
+    """Mask of the rows of a series (its first n) to draw on a compression curve: positive
+    stress and void ratio, at equilibrium. A guard that stops a run inside a stage records
+    that stage as it was cut, its stress a transient (docs/analysis.md, Run facts)."""
+    n = len(ser["sigma_v"]) if n is None else n
+    ok = (ser["sigma_v"][:n] > 0) & (ser["void_ratio"][:n] > 0)
+    if "equilibrium" in ser:
+        ok &= np.asarray(ser["equilibrium"][:n]) != 0
+    return ok
+
+
 def fractal_line(fit):
     """(d_min, d_max, intercept, D) of a summary or snapshot object, None without a D."""
     if fit.get("fractal_dimension") is None:
@@ -177,18 +188,18 @@ def main(src, out=None):
         colour = None
         for g in members:
             sv, e = g["series"]["sigma_v"], g["series"]["void_ratio"]
-            ok = (sv > 0) & (e > 0)
+            ok = settled(g["series"])
             line = ax.loglog(sv[ok] / 1e6, e[ok], "-", lw=0.7, alpha=0.35, color=colour)[0]
             colour = line.get_color()
         if n > 0:
             sv = np.mean([g["series"]["sigma_v"][:n] for g in members], axis=0)
             e = np.mean([g["series"]["void_ratio"][:n] for g in members], axis=0)
-            ok = (sv > 0) & (e > 0)
+            ok = np.all([settled(g["series"], n) for g in members], axis=0)
             ax.loglog(sv[ok] / 1e6, e[ok], "-", lw=1.8, color=colour,
                       label="%s: mean of %d seeds" % (key, len(members)))
     for s in sims:
         sv, e = s["series"]["sigma_v"], s["series"]["void_ratio"]
-        ok = (sv > 0) & (e > 0)
+        ok = settled(s["series"])
         if len(groups[seedless(s["name"])]) == 1:
             ax.loglog(sv[ok] / 1e6, e[ok], ".-", ms=3, label=s["name"])
         if s["b"] > 0 and s["m"] not in drawn and ok.any():
