@@ -25,6 +25,8 @@ import sys
 from dembreak_py import mean_sd, read_summary_json
 
 CRITERIA = ["q", "fmax", "sigma1", "p"]
+# The study's campaigns (results/paper/runs/<campaign>/), in the order the run table lists them.
+CAMPAIGNS = ["paper", "paper-ramp", "paper-fines", "paper-m-sweep"]
 # The paper's reported values (docs: ../shared/reference/physics.md, section 3), as text.
 PAPER = {
     "yield stress (MPa)": {"q": "~11", "fmax": "between", "sigma1": "between", "p": "~5"},
@@ -80,17 +82,18 @@ def series(s):
         return json.load(f)["series"]
 
 
-def reached(s):
-    """(stress, Pa, of the last stage at equilibrium; the recorded stress of the last stage):
-    `equilibrium_stress_pa` of the summary, or for a summary written before it existed the
-    last row of the run's series flagged at equilibrium. A guard that stops a run inside a
-    stage leaves that stage's stress a transient (docs/analysis.md, Run facts)."""
-    eq = s.get("equilibrium_stress_pa")
-    if eq is None and series(s):
-        ser = series(s)
-        rows = [x for x, ok in zip(ser["sigma_v"], ser["equilibrium"]) if ok]
-        eq = rows[-1] if rows else None
-    return eq, s.get("final_stress_pa")
+def settled(s):
+    """(stress Pa, void ratio) of the last stage at equilibrium: `equilibrium_stress_pa` and
+    `equilibrium_void_ratio` of the summary, or for a summary written before they existed the
+    last row of the run's series flagged at equilibrium ((None, None) if none). A guard that
+    stops a run inside a stage leaves that stage's stress a transient (docs/analysis.md, Run
+    facts)."""
+    if s.get("equilibrium_stress_pa") is not None:
+        return s["equilibrium_stress_pa"], s.get("equilibrium_void_ratio")
+    ser = series(s)
+    rows = [(x, e) for x, e, ok in zip(ser["sigma_v"], ser["void_ratio"], ser["equilibrium"])
+            if ok] if ser else []
+    return rows[-1] if rows else (None, None)
 
 
 def measures(s):
@@ -109,7 +112,7 @@ def measures(s):
         "NCL R^2": s.get("ncl_r2"),
         "final fractal dimension D": d,
         "D range (mm)": rng,
-        "stress reached in equilibrium (MPa)": mpa(reached(s)[0]),
+        "stress reached in equilibrium (MPa)": mpa(settled(s)[0]),
         "final particle count": s.get("n_particles"),
         "mass finer than 1.26 mm at >= 17 MPa (%)": None if ft is None else ft[0],
     }
@@ -146,22 +149,38 @@ def table(results):
                                            "ramp": theirs}
             cells += [PAPER[key][c], stats(ours), stats(theirs)]
         rows.append("| %s | %s |" % (key, " | ".join(cells)))
-    stops = []
+    return rows, data, run_table(results)
+
+
+def run_table(results):
+    """One Markdown row per finished run of every campaign of the study, and the totals."""
+    fmt = lambda v, f: "-" if v is None else f % v  # noqa: E731
+    out = ["| simulation | campaign | stop | stress in equilibrium (MPa) | recorded at the stop "
+           "(MPa) | N | yield (MPa) | NCL slope (R^2) | D (range mm, classes) | e in equilibrium "
+           "| wall (s) | particle-steps |", "|" + "---|" * 12]
     total_wall = total_ps = 0.0
-    for s in paper + ramp:
-        ps = particle_steps(s)
-        total_wall += s.get("wall_s") or 0
-        total_ps += ps or 0
-        eq, last = reached(s)
-        where = "%.2f MPa" % (last / 1e6) if eq == last or eq is None else (
-            "%.2f MPa in equilibrium (the cut stage recorded %.2f)" % (eq / 1e6, last / 1e6))
-        stops.append("%s (%s): %s at %s, N %d, %.0f s, %s particle-steps" % (
-            s["name"], os.path.basename(os.path.dirname(s["_compact"] or s["file"])),
-            s.get("stop_reason") or s.get("status"), where,
-            s["n_particles"], s.get("wall_s") or 0, "%.3g" % ps if ps else "-"))
-    stops.append("total: %.0f s of wall time (one core each), %.3g particle-steps"
-                 % (total_wall, total_ps))
-    return rows, data, stops
+    for campaign in CAMPAIGNS:
+        for s in runs(results, campaign):
+            ps = particle_steps(s)
+            total_wall += s.get("wall_s") or 0
+            total_ps += ps or 0
+            eq, e = settled(s)
+            y = s.get("yield_stress_pa")
+            ytxt = "-" if y is None else "%.2f%s" % (y / 1e6, "" if s.get("yield_stable") else " (not stable)")
+            d = s.get("fractal_dimension")
+            dtxt = "-" if d is None else "%.2f (%.2f-%.2f, %d)" % (
+                d, s["fractal_d_min_m"] * 1e3, s["fractal_d_max_m"] * 1e3, s["fractal_classes"])
+            ncl = s.get("ncl_slope")
+            ntxt = "-" if ncl is None else "%.3f (%.3f)" % (ncl, s["ncl_r2"])
+            out.append("| %s | %s | %s | %s | %s | %d | %s | %s | %s | %s | %.0f | %s |" % (
+                s["name"], campaign, s.get("stop_reason") or s.get("status"),
+                fmt(eq and eq / 1e6, "%.2f"), fmt(s.get("final_stress_pa") and s["final_stress_pa"] / 1e6, "%.2f"),
+                s["n_particles"], ytxt, ntxt, dtxt, fmt(e, "%.4f"), s.get("wall_s") or 0,
+                fmt(ps, "%.3g")))
+    out.append("")
+    out.append("Total: %.0f s of wall time (one core each), %.3g particle-steps."
+               % (total_wall, total_ps))
+    return out
 
 
 def particle_steps(s):
@@ -203,7 +222,7 @@ def main(results):
     with open(os.path.join(results, "table.md"), "w") as f:
         f.write("# The paper's measures against dembreak's (scripts/paper_study.py)\n\n")
         f.write("\n".join(rows) + "\n\n## Runs\n\n")
-        f.write("\n".join("- " + s for s in stops) + "\n")
+        f.write("\n".join(stops) + "\n")
     pts, x, y, fit = sweep(results)
     with open(os.path.join(results, "table.json"), "w") as f:
         json.dump({"criteria": data, "runs": stops}, f, indent=1)
