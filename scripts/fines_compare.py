@@ -8,8 +8,10 @@ to the lower of the two final stresses, and each run's final state. Beside them,
 spread of the unscaled runs of the same criterion (sample standard deviation of e over the
 seeds that reached that stress), the noise floor an error is read against.
 
-Usage: scripts/python scripts/fines_compare.py [RESULTS_RUNS_DIR]   (default results/paper/runs;
-Markdown on stdout)
+Usage: scripts/python scripts/fines_compare.py [RUNS_DIR]   (default results/paper/runs; the
+seed spread also takes the unfinished unscaled runs of RUNS_DIR/../progress/paper/, over the
+stages they completed; Markdown on stdout). Rows short of equilibrium are left out. The wall
+times compare only where both runs ran on the same machine at the same load.
 """
 import glob
 import json
@@ -23,8 +25,12 @@ KEYS = ("sigma_v", "void_ratio", "n_particles", "steps", "wall_s")
 
 
 def load(path):
+    """The series of a compact record, its rows at equilibrium only: a guard that stops a run
+    inside a stage records that stage as it was cut, its stress a transient
+    (docs/analysis.md, Run facts)."""
     s = json.load(open(path))["series"]
-    return {k: np.array(s[k]) for k in KEYS}
+    ok = np.array(s["equilibrium"]) != 0
+    return {k: np.array(s[k])[ok] for k in KEYS}
 
 
 def at(run, mpa):
@@ -57,7 +63,11 @@ def main():
             continue
         a, b = load(twin), load(path)
         crit = sim.split("-")[0]
-        seeds = [load(p) for p in sorted(glob.glob(os.path.join(root, "paper", crit + "-m3.3-s*.run.json")))]
+        # The seed spread: every unscaled run of the criterion, finished (runs/) or not
+        # (progress/: the stages it completed).
+        paths = sorted(glob.glob(os.path.join(root, "paper", crit + "-m3.3-s*.run.json")))
+        paths += sorted(glob.glob(os.path.join(root, "..", "progress", "paper", crit + "-m3.3-s*.run.json")))
+        seeds = [load(p) for p in paths]
         print(f"## {sim}: unscaled (paper) against fines scaled below 0.1 mm (paper-fines)\n")
         d = first_difference(a, b)
         if d is None:
@@ -66,8 +76,10 @@ def main():
             print(f"- first stage that differs: row {d}, sigma_v {a['sigma_v'][d] / 1e6:.3f} MPa "
                   f"(unscaled N {a['n_particles'][d]}, scaled N {b['n_particles'][d]}); "
                   "every earlier row is equal")
+        print("- seed spread from: " + ", ".join(
+            "%s (to %.2f MPa)" % (os.path.relpath(p, root), r["sigma_v"].max() / 1e6) for p, r in zip(paths, seeds)))
         for tag, r in (("unscaled", a), ("scaled", b)):
-            print(f"- {tag}: ends at {r['sigma_v'][-1] / 1e6:.2f} MPa, N {r['n_particles'][-1]}, "
+            print(f"- {tag}: last stage at equilibrium {r['sigma_v'][-1] / 1e6:.2f} MPa, N {r['n_particles'][-1]}, "
                   f"e {r['void_ratio'][-1]:.4f}, {r['steps'][-1]} steps, {r['wall_s'][-1]:.0f} s")
         top = min(a["sigma_v"].max(), b["sigma_v"].max())
         cost = [(int(r["steps"][r["sigma_v"] <= top][-1]), float(r["wall_s"][r["sigma_v"] <= top][-1])) for r in (a, b)]
