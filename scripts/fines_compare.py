@@ -9,8 +9,9 @@ spread of the unscaled runs of the same criterion (sample standard deviation of 
 seeds that reached that stress), the noise floor an error is read against.
 
 Usage: scripts/python scripts/fines_compare.py [RUNS_DIR]   (default results/paper/runs; the
-seed spread also takes the unfinished unscaled runs of RUNS_DIR/../progress/paper/, over the
-stages they completed; Markdown on stdout). Rows short of equilibrium are left out. The wall
+seed spread also takes the unfinished unscaled runs of RUNS_DIR/../progress/paper/, and a
+scaled run not finished yet is read from RUNS_DIR/../progress/paper-fines/, over the stages
+they completed; Markdown on stdout). Rows short of equilibrium are left out. The wall
 times compare only where both runs ran on the same machine at the same load.
 """
 import glob
@@ -52,10 +53,14 @@ def first_difference(a, b):
 
 def main():
     root = sys.argv[1] if len(sys.argv) > 1 else "results/paper/runs"
-    scaled = sorted(glob.glob(os.path.join(root, "paper-fines", "*.run.json")))
-    if not scaled:
-        sys.exit(f"no records in {root}/paper-fines")
-    for path in scaled:
+    # Finished scaled runs (runs/), else the stages an unfinished one completed (progress/).
+    done = sorted(glob.glob(os.path.join(root, "paper-fines", "*.run.json")))
+    names = {os.path.basename(p) for p in done}
+    going = [p for p in sorted(glob.glob(os.path.join(root, "..", "progress", "paper-fines", "*.run.json")))
+             if os.path.basename(p) not in names]
+    if not done + going:
+        sys.exit(f"no records in {root}/paper-fines or {root}/../progress/paper-fines")
+    for path in done + going:
         sim = os.path.basename(path)[: -len(".run.json")]
         twin = os.path.join(root, "paper", sim + ".run.json")
         if not os.path.exists(twin):
@@ -68,7 +73,8 @@ def main():
         paths = sorted(glob.glob(os.path.join(root, "paper", crit + "-m3.3-s*.run.json")))
         paths += sorted(glob.glob(os.path.join(root, "..", "progress", "paper", crit + "-m3.3-s*.run.json")))
         seeds = [load(p) for p in paths]
-        print(f"## {sim}: unscaled (paper) against fines scaled below 0.1 mm (paper-fines)\n")
+        state = "" if path in done else " (the scaled run unfinished: the stages it completed)"
+        print(f"## {sim}: unscaled (paper) against fines scaled below 0.1 mm (paper-fines){state}\n")
         d = first_difference(a, b)
         if d is None:
             print("- the two records are equal over the stages both hold")
