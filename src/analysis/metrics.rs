@@ -387,7 +387,12 @@ pub struct FractalFit {
 /// - classes no finer than the most populated one: the finer ones are still being filled by
 ///   breakage, their counts fall with d;
 /// - runs of at least [`FRACTAL_MIN_CLASSES`] adjacent classes, each holding at least
-///   [`FRACTAL_MIN_COUNT`] particles.
+///   [`FRACTAL_MIN_COUNT`] particles;
+/// - lines of D > 0 (counts rising towards the finer classes), as a fractal population's are.
+///   A falling run is a fine tail still being filled; it can come before the most populated
+///   class when a cascade of re-breaking fragments piles dust far below it (a paper-study run
+///   with the fines' inertia scaled: 9 461 fragments of 0.2 um, the peak, under a falling
+///   tail of six classes from 0.31 to 0.10 mm, which gave D = -3.21 before this rule).
 ///
 /// Among those runs, the straight range is the longest whose least-squares line of
 /// log10 n_k against log10 d_k has R^2 >= [`FRACTAL_MIN_R2`] and every class within
@@ -441,7 +446,7 @@ pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, 
                 .zip(&y)
                 .map(|(xi, yi)| (yi - f.intercept - f.slope * xi).abs())
                 .fold(0.0, f64::max);
-            if f.r2 < FRACTAL_MIN_R2 || max_res > FRACTAL_MAX_RESIDUAL {
+            if f.slope >= 0.0 || f.r2 < FRACTAL_MIN_R2 || max_res > FRACTAL_MAX_RESIDUAL {
                 continue;
             }
             let fit = FractalFit {

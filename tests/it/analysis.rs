@@ -163,6 +163,24 @@ fn fractal_dimension_is_found_over_the_straight_range_of_a_crushed_psd() {
     // Classes populated but all still filling (the top class the most populated, counts
     // falling with size): no range.
     assert!(fractal_dimension(&d[..4], &[800, 300, 100, 30]).is_err());
+
+    // A cascade's dust (the shape of a fines-scaled paper run at 25 MPa): a line of D 2.5 over
+    // 5 classes, a fine tail falling by 3 per class over 6 (five of them holding >= 10, so
+    // with the line's last class a perfectly straight falling run of 6), then, far finer,
+    // a cluster of dust whose middle class is the most populated of all. The range is the
+    // line, not the longer falling tail.
+    let (mut d, mut n) = crushed_psd(d0, 400, 200.0, 2.5, 5, 6);
+    let k_dust = d.len() as i32 + 12;
+    for (j, c) in [800u64, 1600, 9000, 600, 200].into_iter().enumerate() {
+        d.push(d0 * (-((k_dust + j as i32) as f64) / 3.0).exp2());
+        n.push(c);
+    }
+    assert_eq!(n.iter().max(), Some(&9000));
+    let f = fractal_dimension(&d, &n).unwrap();
+    println!("line, tail and dust: {n:?}: {f:?}");
+    assert!((f.d - 2.5).abs() < 0.05, "{f:?}");
+    assert_eq!(f.n_classes, 5, "{f:?}");
+    assert!((f.d_min / (d0 * (-5f64 / 3.0).exp2()) - 1.0).abs() < 1e-12);
 }
 
 #[test]
