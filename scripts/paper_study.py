@@ -26,7 +26,7 @@ from dembreak_py import mean_sd, read_summary_json
 
 CRITERIA = ["q", "fmax", "sigma1", "p"]
 # The study's campaigns (results/paper/runs/<campaign>/), in the order the run table lists them.
-CAMPAIGNS = ["paper", "paper-ramp", "paper-fines", "paper-m-sweep"]
+CAMPAIGNS = ["paper", "paper-ramp", "paper-fines", "paper-limit", "paper-m-sweep"]
 # The paper's reported values (docs: ../shared/reference/physics.md, section 3), as text.
 PAPER = {
     "yield stress (MPa)": {"q": "~11", "fmax": "between", "sigma1": "between", "p": "~5"},
