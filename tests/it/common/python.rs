@@ -10,7 +10,7 @@ use std::process::Command;
 /// A command running the project's Python (`scripts/python ARGS...`), with `DEMBREAK_BIN`
 /// set to the binary under test: the scripts that call dembreak (criteria_compare.py reads
 /// `summary --json`) would otherwise look for target/release/dembreak, which a clean clone
-/// whose tests built only the debug binary does not have.
+/// whose tests built only the test profile's binary (target/debug) does not have.
 pub fn python() -> Command {
     let mut c = Command::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/python"));
     c.env("DEMBREAK_BIN", env!("CARGO_BIN_EXE_dembreak"));
