@@ -30,6 +30,22 @@ fn campaign(dir: &Path, criteria: &str) -> PathBuf {
     f
 }
 
+/// `dembreak run CAMPAIGN --out o --threads 1 --log` in `dir`, to be run or spawned.
+fn run_campaign(dir: &Path, campaign: &Path) -> std::process::Command {
+    let mut c = bin();
+    c.args([
+        "run",
+        campaign.to_str().unwrap(),
+        "--out",
+        "o",
+        "--threads",
+        "1",
+        "--log",
+    ])
+    .current_dir(dir);
+    c
+}
+
 fn check_with_vtk(h5: &Path) -> (bool, String) {
     let o = pyenv::python()
         .arg(concat!(
@@ -48,19 +64,7 @@ fn each_finished_simulation_has_a_paraview_file_that_vtk_reads_as_its_snapshots(
     let _g = serial();
     let dir = tmpdir("done");
     let f = campaign(&dir, "q");
-    let o = bin()
-        .args([
-            "run",
-            f.to_str().unwrap(),
-            "--out",
-            "o",
-            "--threads",
-            "1",
-            "--log",
-        ])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
+    let o = run_campaign(&dir, &f).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
     let h5 = dir.join("o/q-m3.3-s1.h5");
     let vtk = dir.join("o/q-m3.3-s1.vtkhdf");
@@ -94,17 +98,7 @@ fn export_of_a_killed_run_opens_with_every_finished_snapshot() {
     assert!(yaml.contains("max_stress: 4.0e6") && yaml.contains("max_particles: 5000"));
     std::fs::write(&f, yaml).unwrap();
     let log = std::fs::File::create(dir.join("run.log")).unwrap();
-    let mut child = bin()
-        .args([
-            "run",
-            f.to_str().unwrap(),
-            "--out",
-            "o",
-            "--threads",
-            "1",
-            "--log",
-        ])
-        .current_dir(&dir)
+    let mut child = run_campaign(&dir, &f)
         .stdout(Stdio::null())
         .stderr(log)
         .spawn()
