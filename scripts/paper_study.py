@@ -60,13 +60,16 @@ def runs(results, campaign):
 
 def finer_than(s, d_mm=1.26, at_pa=17e6):
     """Mass percent of particles finer than d_mm at the first snapshot at or past at_pa, and
-    that snapshot's stress (MPa); None if the run has no such snapshot."""
+    that snapshot's stress (MPa); None if the run has no such snapshot. A snapshot past the
+    stress the run reached in equilibrium is the cut stage of a guard's stop, its stress a
+    transient, and does not count."""
     if not s["_compact"]:
         return None
     with open(s["_compact"]) as f:
         c = json.load(f)
+    top = settled(s)[0] or 0.0
     for q in c["snaps"]:
-        if q["sigma"] >= at_pa * (1 - 1e-6):
+        if at_pa * (1 - 1e-6) <= q["sigma"] <= top * (1 + 1e-6):
             z = q["sizes"]
             pct = 100 * sum(m for d, m in zip(z["diameter"], z["mass_fraction"])
                             if d < d_mm * 1e-3 * (1 - 1e-6))
