@@ -1,5 +1,7 @@
-# The paper's study with dembreak's default `ramp` fragment release (the sibling force capped at
-# the parent's largest contact force) instead of the paper's: the four criteria, seed 1, the
+# The paper's study with dembreak's default `ramp` fragment release (the siblings' overlap let
+# out over `release.steps`, their force capped so that a fragment's F/d^2 stays at most its
+# parent's largest contact force over the parent's d^2: `cap_basis: stress`) instead of the
+# paper's (the full force at once): the four criteria, seed 1, the
 # same scene, numerics and guards as campaigns/paper.yaml. What the release model changes in
 # the paper's conclusions.
 # Run one simulation per core with
