@@ -9,8 +9,9 @@ simulation, written by scripts/paper_queue.sh) and, for the fines of p, <sim>.ru
 and fits the sweep. Writes into RESULTS_DIR:
 
 table.md, table.json  one row per measure, per criterion the paper's value beside dembreak's
-                      mean +- sample standard deviation over the seeds of campaign `paper`
-                      (and the one `paper-ramp` run), with the number of runs
+                      mean +- sample standard deviation over the seeds of campaign `paper`,
+                      and the same for `paper-limit` (0.1 mm comminution limit) and
+                      `paper-ramp` (dembreak's release), with the number of runs
 m_sweep.png, m_sweep.json  NCL slope against m/6 (the compression law's 1/(2b), b = 3/m) for
                       q and Fmax/d^2 (campaigns `paper-m-sweep` and, for m = 3.3, `paper`), with
                       the least-squares line and the 95 % confidence interval of its slope
@@ -135,22 +136,31 @@ def stats(vals):
     return "%.4g +- %.2g (n %d)" % (m, sd, n)
 
 
+# The table's columns per criterion after the paper's value: (campaign, heading, key in
+# table.json).
+VARIANTS = [("paper", "dembreak (paper release)", "dembreak"),
+            ("paper-limit", "0.1 mm limit", "limit"),
+            ("paper-ramp", "ramp", "ramp")]
+
+
 def table(results):
-    paper = runs(results, "paper")
-    ramp = runs(results, "paper-ramp")
+    by = {v[0]: runs(results, v[0]) for v in VARIANTS}
     rows, data = [], {}
     head = "| measure | " + " | ".join(
-        "%s: paper | %s: dembreak (paper release) | %s: ramp" % (c, c, c) for c in CRITERIA) + " |"
+        " | ".join(["%s: paper" % c] + ["%s: %s" % (c, h) for _, h, _ in VARIANTS])
+        for c in CRITERIA) + " |"
     rows.append(head)
-    rows.append("|" + "---|" * (1 + 3 * len(CRITERIA)))
+    rows.append("|" + "---|" * (1 + (1 + len(VARIANTS)) * len(CRITERIA)))
     for key in PAPER:
         cells = []
         for c in CRITERIA:
-            ours = [measures(s)[key] for s in paper if s["criterion"] == c]
-            theirs = [measures(s)[key] for s in ramp if s["criterion"] == c]
-            data.setdefault(c, {})[key] = {"paper": PAPER[key][c], "dembreak": ours,
-                                           "ramp": theirs}
-            cells += [PAPER[key][c], stats(ours), stats(theirs)]
+            entry = {"paper": PAPER[key][c]}
+            cells.append(PAPER[key][c])
+            for camp, _, k in VARIANTS:
+                vals = [measures(s)[key] for s in by[camp] if s["criterion"] == c]
+                entry[k] = vals
+                cells.append(stats(vals))
+            data.setdefault(c, {})[key] = entry
         rows.append("| %s | %s |" % (key, " | ".join(cells)))
     return rows, data, run_table(results)
 
