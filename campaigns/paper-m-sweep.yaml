@@ -3,6 +3,12 @@
 # The paper's compression law predicts an NCL slope (d log e / d log sigma_v) of 1/(2b) with
 # b = 3/m, i.e. m/6. m = 3.3 is not run again: its simulations are those of campaigns/paper.yaml
 # (same scene and seeds), which the sweep's analysis reads from results/paper/runs/.
+# One numerics setting differs from paper.yaml, for speed only: a Verlet skin of 1.0 times the
+# smallest diameter (`numerics.skin_factor`, default 0.1). Once fragments of 20 um exist, the
+# default skin is 2 um and the neighbour list is rebuilt every 3-4 steps (59 % of the time of a
+# late stage); under the paper's release the skin does not change the result: a q run to
+# 12.9 MPa with 0.1 and 1.0 gave the same HDF5 datasets bit for bit (docs/benchmark.md, "The
+# Verlet skin in late crushing stages").
 # Run one simulation per core with
 #   bash scripts/paper_queue.sh BINARY campaigns/paper-m-sweep.yaml RUN_DIR SIM...
 # (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).
@@ -36,6 +42,7 @@ base:
   numerics:
     density_scale: 1000
     dt_safety: 0.2
+    skin_factor: 1.0
   stop:
     max_stress: 45.0e6
     max_particles: 30000

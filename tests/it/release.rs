@@ -342,3 +342,57 @@ fn paper_release_applies_the_full_overlap_force_with_a_stable_step() {
     // Once the siblings are apart the step returns to the Rayleigh step.
     assert!(sim.world.dt > 0.9 * dt_auto);
 }
+
+/// 150 grains of 2 mm in a 12 mm cylinder (density scaling 100) with the paper's release or
+/// the ramp, breakable (q, m = 3.3, 41.7 MPa at 2 mm), loaded in 1 MPa stages to 9 MPa with
+/// a Verlet skin of `skin_factor` times the smallest diameter.
+fn crushed_with_skin(mode: ReleaseMode, skin_factor: f64) -> Simulation {
+    let mut c = SceneConfig::default();
+    c.sample.n_particles = 150;
+    c.sample.cylinder_diameter = 0.012;
+    c.sample.prep_platen_speed = 2.0;
+    c.numerics.density_scale = 100.0;
+    c.numerics.skin_factor = skin_factor;
+    c.loading.stress_increment = 1.0e6;
+    c.breakage.release.mode = mode;
+    c.breakage.separation_steps = 500;
+    let mut sim = Simulation::new(c).unwrap();
+    for _ in 0..9 {
+        sim.run_stage().expect("no failure");
+    }
+    sim
+}
+
+/// The bits of a crushing run's state: every particle's id, position and velocity, the
+/// breakage count and the recorded stresses.
+fn state_bits(sim: &Simulation) -> (Vec<u64>, Vec<[u64; 3]>, Vec<[u64; 3]>, u64, Vec<u64>) {
+    let p = &sim.world.particles;
+    let b = |v: &[[f64; 3]]| v.iter().map(|x| x.map(f64::to_bits)).collect::<Vec<_>>();
+    (
+        p.id.clone(),
+        b(&p.position),
+        b(&p.velocity),
+        sim.n_broken,
+        sim.series.iter().map(|s| s.sigma_v.to_bits()).collect(),
+    )
+}
+
+#[test]
+fn the_verlet_skin_does_not_change_a_crushing_run_under_the_paper_release() {
+    // Under the paper's release nothing depends on which non-touching pairs the neighbour
+    // list holds, so a skin ten times larger (fewer rebuilds, longer lists) must give the same
+    // run bit for bit: the reason `campaigns/paper-m-sweep.yaml` may raise `skin_factor` for
+    // speed alone (docs/benchmark.md, "The Verlet skin in late crushing stages").
+    let thin = crushed_with_skin(ReleaseMode::Paper, 0.1);
+    let wide = crushed_with_skin(ReleaseMode::Paper, 1.0);
+    println!(
+        "paper release: {} breakages, N {}, rebuilds {} (skin 0.1) and {} (skin 1.0)",
+        thin.n_broken,
+        thin.world.particles.len(),
+        thin.world.counters.rebuilds,
+        wide.world.counters.rebuilds
+    );
+    assert!(thin.n_broken >= 10, "the run must crush");
+    assert!(thin.world.counters.rebuilds > 2 * wide.world.counters.rebuilds);
+    assert!(state_bits(&thin) == state_bits(&wide));
+}
