@@ -363,18 +363,17 @@ fn crushed_with_skin(mode: ReleaseMode, skin_factor: f64) -> Simulation {
     sim
 }
 
-/// The bits of a crushing run's state: every particle's id, position and velocity, the
-/// breakage count and the recorded stresses.
-fn state_bits(sim: &Simulation) -> (Vec<u64>, Vec<[u64; 3]>, Vec<[u64; 3]>, u64, Vec<u64>) {
+/// The bits of a crushing run's state, in one list: every particle's id, position and
+/// velocity, the breakage count and the recorded stresses.
+fn state_bits(sim: &Simulation) -> Vec<u64> {
     let p = &sim.world.particles;
-    let b = |v: &[[f64; 3]]| v.iter().map(|x| x.map(f64::to_bits)).collect::<Vec<_>>();
-    (
-        p.id.clone(),
-        b(&p.position),
-        b(&p.velocity),
-        sim.n_broken,
-        sim.series.iter().map(|s| s.sigma_v.to_bits()).collect(),
-    )
+    let mut bits = p.id.clone();
+    for v in p.position.iter().chain(&p.velocity) {
+        bits.extend(v.map(f64::to_bits));
+    }
+    bits.push(sim.n_broken);
+    bits.extend(sim.series.iter().map(|s| s.sigma_v.to_bits()));
+    bits
 }
 
 #[test]
