@@ -3,6 +3,11 @@
 # The paper's compression law predicts an NCL slope (d log e / d log sigma_v) of 1/(2b) with
 # b = 3/m, i.e. m/6. m = 3.3 is not run again: its simulations are those of campaigns/paper.yaml
 # (same scene and seeds), which the sweep's analysis reads from results/paper/runs/.
+# With the 0.1 mm comminution limit of campaigns/paper-limit.yaml (`breakage.min_diameter`):
+# without it, q at m = 8 broke 3 507 grains in one stage at 13.75 MPa and ended on the time-step
+# guard there, so no line past yield could be fitted (results/paper/runs/paper-m-sweep-nolimit/).
+# The limit acts only once fragments under 0.1 mm exist; for q seed 1 at m = 3.3 it left the run
+# bitwise the same to 20.6 MPa and the NCL slope at 0.304 against 0.312 (results/paper/).
 # One numerics setting differs from paper.yaml, for speed only: a Verlet skin of 1.0 times the
 # smallest diameter (`numerics.skin_factor`, default 0.1). Once fragments of 20 um exist, the
 # default skin is 2 um and the neighbour list is rebuilt every 3-4 steps (59 % of the time of a
@@ -39,6 +44,7 @@ base:
     separation_steps: 2000
     release:
       mode: paper
+    min_diameter: 1.0e-4
   numerics:
     density_scale: 1000
     dt_safety: 0.2
