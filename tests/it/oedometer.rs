@@ -5,14 +5,11 @@ use dembreak::campaign::{checkpoint_stage, SimState, SimStatus, StageInProgress}
 use dembreak::oedometer::sample::{platen_gap, WALL_BOTTOM, WALL_CYLINDER, WALL_TOP};
 use dembreak::oedometer::{SceneConfig, Simulation};
 
-/// A small sample: 150 grains of 2 mm in a 12 mm cylinder (about 10 mm high), with density
-/// scaling 100 (time step x10) to keep the tests short; the procedure is unchanged.
+use crate::common::small_sample;
+
+/// The small sample ([`small_sample`]) with short separation and release phases.
 fn small(stress_increment: f64, max_stress: f64) -> SceneConfig {
-    let mut c = SceneConfig::default();
-    c.sample.n_particles = 150;
-    c.sample.cylinder_diameter = 0.012;
-    c.sample.prep_platen_speed = 2.0;
-    c.numerics.density_scale = 100.0;
+    let mut c = small_sample();
     c.breakage.separation_steps = 400;
     c.breakage.release.steps = 200;
     c.loading.stress_increment = stress_increment;

@@ -6,7 +6,9 @@
 use dembreak::breakage::{fragment_particles, principal_stresses, sibling_overlap, ParentGrain};
 use dembreak::math::{norm, sub};
 use dembreak::oedometer::config::{CapBasis, ReleaseMode};
-use dembreak::oedometer::{SceneConfig, Simulation};
+use dembreak::oedometer::Simulation;
+
+use crate::common::small_sample;
 use dembreak::pipeline::world::SiblingRelease;
 use dembreak::pipeline::World;
 use dembreak::scenes::peer_oedometer;
@@ -126,11 +128,7 @@ fn release_of_a_squeezed_grain_is_bounded_and_decays() {
 /// 150 grains of 2 mm in a 12 mm cylinder (density scaling 100), unbreakable by themselves
 /// (F/d^2 strength 1e12 Pa), loaded in 1 MPa stages to 4 MPa, with the release `mode`.
 fn pressed_to_4_mpa(mode: ReleaseMode) -> Simulation {
-    let mut c = SceneConfig::default();
-    c.sample.n_particles = 150;
-    c.sample.cylinder_diameter = 0.012;
-    c.sample.prep_platen_speed = 2.0;
-    c.numerics.density_scale = 100.0;
+    let mut c = small_sample();
     c.loading.stress_increment = 1.0e6;
     c.breakage.fmax_strength = 1e12;
     c.breakage.release.mode = mode;
@@ -347,11 +345,7 @@ fn paper_release_applies_the_full_overlap_force_with_a_stable_step() {
 /// the ramp, breakable (q, m = 3.3, 41.7 MPa at 2 mm), loaded in 1 MPa stages to 9 MPa with
 /// a Verlet skin of `skin_factor` times the smallest diameter.
 fn crushed_with_skin(mode: ReleaseMode, skin_factor: f64) -> Simulation {
-    let mut c = SceneConfig::default();
-    c.sample.n_particles = 150;
-    c.sample.cylinder_diameter = 0.012;
-    c.sample.prep_platen_speed = 2.0;
-    c.numerics.density_scale = 100.0;
+    let mut c = small_sample();
     c.numerics.skin_factor = skin_factor;
     c.loading.stress_increment = 1.0e6;
     c.breakage.release.mode = mode;

@@ -16,6 +16,7 @@
 pub mod physics;
 pub mod python;
 
+use dembreak::oedometer::SceneConfig;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::{Mutex, MutexGuard};
@@ -60,4 +61,16 @@ pub fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     )
+}
+
+/// The tests' small oedometer sample: 150 grains of 2 mm in a 12 mm cylinder (about 10 mm
+/// high), with density scaling 100 (time step x10) to keep the tests short; the procedure is
+/// that of the full scene.
+pub fn small_sample() -> SceneConfig {
+    let mut c = SceneConfig::default();
+    c.sample.n_particles = 150;
+    c.sample.cylinder_diameter = 0.012;
+    c.sample.prep_platen_speed = 2.0;
+    c.numerics.density_scale = 100.0;
+    c
 }
