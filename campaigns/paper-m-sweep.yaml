@@ -8,12 +8,12 @@
 # guard there, so no line past yield could be fitted (results/paper/runs/paper-m-sweep-nolimit/).
 # The limit acts only once fragments under 0.1 mm exist; for q seed 1 at m = 3.3 it left the run
 # bitwise the same to 20.6 MPa and the NCL slope at 0.304 against 0.312 (results/paper/).
-# One numerics setting differs from paper.yaml, for speed only: a Verlet skin of 1.0 times the
-# smallest diameter (`numerics.skin_factor`, default 0.1). Once fragments of 20 um exist, the
-# default skin is 2 um and the neighbour list is rebuilt every 3-4 steps (59 % of the time of a
-# late stage); under the paper's release the skin does not change the result: a q run to
-# 12.9 MPa with 0.1 and 1.0 gave the same HDF5 datasets bit for bit (docs/benchmark.md, "The
-# Verlet skin in late crushing stages").
+# For speed only, a Verlet skin of 1.0 times the smallest diameter (`numerics.skin_factor`,
+# default 0.1; paper.yaml has it too since 2026-12-18 12:05 UTC). Once fragments of 20 um exist,
+# the default skin is 2 um and the neighbour list is rebuilt every 3-4 steps (59 % of the time
+# of a late stage). Under the paper's release the skin does not change the result: paper.yaml's
+# q seed 2 gave the same HDF5 datasets bit for bit with 0.1 and 1.0, to its end at 22.6 MPa, in
+# 0.53 times the wall time (docs/benchmark.md, "The Verlet skin in late crushing stages").
 # Run one simulation per core with
 #   bash scripts/paper_queue.sh BINARY campaigns/paper-m-sweep.yaml RUN_DIR SIM...
 # (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).

@@ -42,6 +42,11 @@ base:
   numerics:
     density_scale: 1000
     dt_safety: 0.2
+    # Speed only (added 2026-12-18 12:05 UTC; the runs finished before used the default 0.1):
+    # under the paper's release the skin leaves every result bit for bit the same, checked on
+    # q seed 2 of this campaign to its end (docs/benchmark.md, "The Verlet skin in late
+    # crushing stages"), and late stages run 1.9 times faster.
+    skin_factor: 1.0
   stop:
     max_stress: 45.0e6
     max_particles: 30000
