@@ -374,8 +374,9 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
 fn the_verlet_skin_does_not_change_a_crushing_run_under_the_paper_release() {
     // Under the paper's release nothing depends on which non-touching pairs the neighbour
     // list holds, so a skin ten times larger (fewer rebuilds, longer lists) must give the same
-    // run bit for bit: the reason `campaigns/paper-m-sweep.yaml` may raise `skin_factor` for
-    // speed alone (docs/benchmark.md, "The Verlet skin in late crushing stages").
+    // run bit for bit: the reason the paper-release campaigns (`paper`, `paper-limit`,
+    // `paper-m-sweep`) may raise `skin_factor` for speed alone (docs/benchmark.md, "The Verlet
+    // skin in late crushing stages").
     let thin = crushed_with_skin(ReleaseMode::Paper, 0.1);
     let wide = crushed_with_skin(ReleaseMode::Paper, 1.0);
     println!(
