@@ -4,6 +4,12 @@ use crate::error::InvalidValue;
 use crate::math::Vec3;
 use serde::{Deserialize, Serialize};
 
+/// Floor of the Verlet-list skin as a fraction of the largest diameter present (see
+/// [`IntegrationParameters::skin_factor`]). A constant, not a setting: the skin is a pure
+/// speed choice, and a new field would change the checkpoint layout. 0.01 was chosen by the
+/// crushing benchmark (docs/benchmark.md, "The skin floor").
+pub const SKIN_FLOOR_FRACTION: f64 = 0.01;
+
 /// How the engine advances in time. Every field states its unit and default.
 ///
 /// The integrator is velocity Verlet (kick–drift–force–kick), second order and symplectic:
@@ -30,7 +36,12 @@ pub struct IntegrationParameters {
     pub gravity: Option<Vec3>,
     /// Verlet-list skin as a fraction of the smallest diameter present: pairs closer than
     /// r_i + r_j + skin are listed, and the list is rebuilt when any particle has moved more
-    /// than skin / 2 since the last build. Dimensionless, > 0. Default 0.1.
+    /// than skin / 2 since the last build. The skin is
+    /// max(`skin_factor` d_min, [`SKIN_FLOOR_FRACTION`] d_max): the floor matters only once
+    /// the finest fragments are more than ten times finer than the largest grain (at the
+    /// default 0.1), where a skin tied to them alone makes every micrometre of a large grain's
+    /// motion a rebuild. The skin changes no result, only the cost (docs/physics.md,
+    /// "Determinism"; docs/benchmark.md, "The skin floor"). Dimensionless, > 0. Default 0.1.
     pub skin_factor: f64,
     /// Inertia scaling of the fines: a particle of diameter d below this reference diameter
     /// d_ref is integrated with its translational and rotational inertia multiplied by

@@ -279,7 +279,9 @@ pub struct NumericsConfig {
     pub local_damping: f64,
     /// Gravity on (-9.81 m/s2 along z) or off. Default false.
     pub gravity: bool,
-    /// Verlet skin as a fraction of the smallest diameter. Default 0.1.
+    /// Verlet skin as a fraction of the smallest diameter, floored at
+    /// [`crate::dynamics::integration::SKIN_FLOOR_FRACTION`] (0.01) of the largest; a speed
+    /// setting only (the skin changes no result). Default 0.1.
     pub skin_factor: f64,
     /// Inertia scaling of the fines: grains smaller than this diameter are integrated with
     /// their inertia times (d_ref / d)^2, so the automatic time step is that of d_ref rather

@@ -570,7 +570,7 @@ impl ForcePass {
         let p = &*s.particles;
         for r in s.release.iter_mut() {
             if r.pair == usize::MAX {
-                // Not listed any more: the siblings are farther apart than the skin.
+                // Not listed: the siblings are farther apart than the skin, so separated.
                 r.ramp = 0.0;
                 r.allowance = 0.0;
                 continue;
@@ -579,6 +579,14 @@ impl ForcePass {
             let (i, j) = (key.i(), key.j());
             let (ri, rj) = (p.radius[i], p.radius[j]);
             let delta = ri + rj - norm(sub(p.position[j], p.position[i]));
+            if delta <= 0.0 {
+                // The siblings have separated: their artificial overlap is gone, and a later
+                // contact between them is an ordinary one. Ending here, and not when the pair
+                // leaves the neighbour list, keeps the run independent of the skin.
+                r.ramp = 0.0;
+                r.allowance = 0.0;
+                continue;
+            }
             let r_eff = ri * rj / (ri + rj);
             let delta_cap = (r.force_cap / (law.hertz_k * r_eff.sqrt())).powf(2.0 / 3.0);
             r.ramp = (r.ramp - r.rate).max(0.0);

@@ -14,7 +14,9 @@ use serde::{Deserialize, Serialize};
 /// falls by `rate` every step, and delta_cap is the overlap at which the Hertz force equals
 /// `force_cap`. So the siblings push each other apart no faster than the ramp allows and never
 /// with more than `force_cap`; the sibling contact is frictionless meanwhile. The entry ends
-/// when both the ramp and the allowance reach zero (or the siblings leave the neighbour list).
+/// when both the ramp and the allowance reach zero, or on the first step the siblings do not
+/// touch (delta <= 0): a separation ends it whatever the neighbour list holds, so a run does
+/// not depend on the Verlet skin.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SiblingRelease {
     /// Stable id of the first sibling.

@@ -29,7 +29,7 @@ use super::force_pass::{
 pub use super::release::SiblingRelease;
 use crate::counters::Counters;
 use crate::dynamics::contact_law::ContactLaw;
-use crate::dynamics::integration::fines_inertia_factor;
+use crate::dynamics::integration::{fines_inertia_factor, SKIN_FLOOR_FRACTION};
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::{IntegrationParameters, Material, ParticleSet};
 use crate::error::InvalidValue;
@@ -261,7 +261,9 @@ impl World {
     pub fn rebuild_neighbours(&mut self) {
         let t0 = self.counters.enabled.then(std::time::Instant::now);
         let n = self.particles.len();
-        self.skin = self.params.skin_factor * 2.0 * self.particles.min_radius();
+        // skin = max(skin_factor d_min, SKIN_FLOOR_FRACTION d_max) (`IntegrationParameters`).
+        self.skin = (self.params.skin_factor * 2.0 * self.particles.min_radius())
+            .max(SKIN_FLOOR_FRACTION * 2.0 * self.particles.max_radius());
         if n == 0 {
             self.skin = 0.0;
         }

@@ -342,16 +342,23 @@ fn paper_release_applies_the_full_overlap_force_with_a_stable_step() {
 }
 
 /// 150 grains of 2 mm in a 12 mm cylinder (density scaling 100) with the paper's release or
-/// the ramp, breakable (q, m = 3.3, 41.7 MPa at 2 mm), loaded in 1 MPa stages to 9 MPa with
-/// a Verlet skin of `skin_factor` times the smallest diameter.
-fn crushed_with_skin(mode: ReleaseMode, skin_factor: f64) -> Simulation {
+/// the ramp (over `release_steps` steps), breakable (q, m = 3.3, 41.7 MPa at 2 mm), loaded in
+/// 1 MPa stages to `stages` MPa with a Verlet skin of `skin_factor` times the smallest
+/// diameter.
+fn crushed_with_skin(
+    mode: ReleaseMode,
+    release_steps: u64,
+    skin_factor: f64,
+    stages: usize,
+) -> Simulation {
     let mut c = small_sample();
     c.numerics.skin_factor = skin_factor;
     c.loading.stress_increment = 1.0e6;
     c.breakage.release.mode = mode;
+    c.breakage.release.steps = release_steps;
     c.breakage.separation_steps = 500;
     let mut sim = Simulation::new(c).unwrap();
-    for _ in 0..9 {
+    for _ in 0..stages {
         sim.run_stage().expect("no failure");
     }
     sim
@@ -377,8 +384,8 @@ fn the_verlet_skin_does_not_change_a_crushing_run_under_the_paper_release() {
     // run bit for bit: the reason the paper-release campaigns (`paper`, `paper-limit`,
     // `paper-m-sweep`) may raise `skin_factor` for speed alone (docs/benchmark.md, "The Verlet
     // skin in late crushing stages").
-    let thin = crushed_with_skin(ReleaseMode::Paper, 0.1);
-    let wide = crushed_with_skin(ReleaseMode::Paper, 1.0);
+    let thin = crushed_with_skin(ReleaseMode::Paper, 1000, 0.1, 9);
+    let wide = crushed_with_skin(ReleaseMode::Paper, 1000, 1.0, 9);
     println!(
         "paper release: {} breakages, N {}, rebuilds {} (skin 0.1) and {} (skin 1.0)",
         thin.n_broken,
@@ -387,6 +394,30 @@ fn the_verlet_skin_does_not_change_a_crushing_run_under_the_paper_release() {
         wide.world.counters.rebuilds
     );
     assert!(thin.n_broken >= 10, "the run must crush");
+    assert!(thin.world.counters.rebuilds > 2 * wide.world.counters.rebuilds);
+    assert!(state_bits(&thin) == state_bits(&wide));
+}
+
+#[test]
+fn the_verlet_skin_does_not_change_a_crushing_run_under_the_ramp_release() {
+    // A ramp release ends on the first step its siblings do not touch, whatever the list
+    // holds. Were it to end when the pair leaves the list (as before 2026-12-20), siblings
+    // that part by more than the thin skin but less than the wide one would lose their
+    // allowance in one run and keep it in the other, and a later touch between them would
+    // differ. A ramp of 5000 steps (ten separation phases) makes such touches happen: with the
+    // old rule this scene, run as a scene file with `dembreak sim`, ends its 16 MPa stage at
+    // N 215 with skin 0.1 and N 221 with skin 1.0; with the new rule at N 212 with both
+    // (docs/benchmark.md, "The Verlet skin and the ramp release").
+    let thin = crushed_with_skin(ReleaseMode::Ramp, 5000, 0.1, 16);
+    let wide = crushed_with_skin(ReleaseMode::Ramp, 5000, 1.0, 16);
+    println!(
+        "ramp release: {} breakages, N {}, rebuilds {} (skin 0.1) and {} (skin 1.0)",
+        thin.n_broken,
+        thin.world.particles.len(),
+        thin.world.counters.rebuilds,
+        wide.world.counters.rebuilds
+    );
+    assert!(thin.n_broken >= 30, "the run must crush");
     assert!(thin.world.counters.rebuilds > 2 * wide.world.counters.rebuilds);
     assert!(state_bits(&thin) == state_bits(&wide));
 }
