@@ -613,4 +613,28 @@ mod tests {
         // Along one axis the order is the coordinate order.
         assert!((0..100).all(|k| morton3([k, 7, 3]) < morton3([k + 1, 7, 3])));
     }
+
+    #[test]
+    fn the_skin_follows_the_finest_grain_until_the_floor_of_the_largest_takes_over() {
+        let mut w = World::new(
+            Material::default(),
+            IntegrationParameters::default(),
+            Vec::new(),
+        )
+        .unwrap();
+        let grain = |x: f64, r: f64| NewParticle::at_rest([x, 0.0, 0.0], r);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
+        // One size: skin_factor (0.1) x d.
+        w.add_particles(&[grain(0.0, 1e-3), grain(3e-3, 1e-3)]);
+        w.rebuild_neighbours();
+        assert!(close(w.skin(), 0.1 * 2e-3), "{}", w.skin());
+        // d_max / d_min = 8 (< 10): still 0.1 d_min.
+        w.add_particles(&[grain(6e-3, 0.125e-3)]);
+        w.rebuild_neighbours();
+        assert!(close(w.skin(), 0.1 * 0.25e-3), "{}", w.skin());
+        // d_max / d_min = 100: the floor, 0.01 d_max, not 0.1 d_min.
+        w.add_particles(&[grain(8e-3, 0.01e-3)]);
+        w.rebuild_neighbours();
+        assert!(close(w.skin(), SKIN_FLOOR_FRACTION * 2e-3), "{}", w.skin());
+    }
 }
