@@ -2,7 +2,9 @@
 # Runs simulations of a campaign one after the other on one core, and keeps the summary of
 # each finished one in the repository, so that what a lost machine takes is only the
 # unfinished simulation (its checkpoint). Resumable: run the same command again and an
-# interrupted simulation continues from its checkpoint; finished ones are skipped.
+# interrupted simulation continues from its checkpoint; finished ones are skipped, and so is
+# a simulation whose summary results/paper/runs/<campaign name>/<sim>.json is already
+# committed (on a fresh machine whose run folder is gone; PAPER_QUEUE_RERUN=1 runs it again).
 #
 #   bash scripts/paper_queue.sh BINARY CAMPAIGN.yaml RUN_DIR SIM...
 #
@@ -27,6 +29,10 @@ name=$(sed -n 's/^name: *//p' "$campaign" | head -1)
 out="$repo/results/paper/runs/$name"
 mkdir -p "$dir" "$out"
 for sim in "$@"; do
+    if [ -f "$out/$sim.json" ] && [ "${PAPER_QUEUE_RERUN:-0}" != 1 ]; then
+        echo "[$(date -u +%FT%TZ)] $sim: skipped, its summary is in $out"
+        continue
+    fi
     echo "[$(date -u +%FT%TZ)] $sim: start ($bin)"
     # A failed simulation is an outcome to record, not a reason to stop the queue.
     nice -n 2 "$bin" run "$campaign" --out "$dir" --sim "$sim" --log --threads 1 \
