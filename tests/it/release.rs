@@ -377,6 +377,29 @@ fn state_bits(sim: &Simulation) -> Vec<u64> {
     bits
 }
 
+/// Runs [`crushed_with_skin`] with skins of 0.1 and 1.0 times the smallest diameter and checks
+/// that the wide skin rebuilds the list less than half as often and that both runs are the
+/// same bit for bit, with at least `min_broken` breakages.
+fn assert_the_skin_changes_nothing(
+    mode: ReleaseMode,
+    release_steps: u64,
+    stages: usize,
+    min_broken: u64,
+) {
+    let thin = crushed_with_skin(mode, release_steps, 0.1, stages);
+    let wide = crushed_with_skin(mode, release_steps, 1.0, stages);
+    println!(
+        "{mode:?} release: {} breakages, N {}, rebuilds {} (skin 0.1) and {} (skin 1.0)",
+        thin.n_broken,
+        thin.world.particles.len(),
+        thin.world.counters.rebuilds,
+        wide.world.counters.rebuilds
+    );
+    assert!(thin.n_broken >= min_broken, "the run must crush");
+    assert!(thin.world.counters.rebuilds > 2 * wide.world.counters.rebuilds);
+    assert!(state_bits(&thin) == state_bits(&wide));
+}
+
 #[test]
 fn the_verlet_skin_does_not_change_a_crushing_run_under_the_paper_release() {
     // Under the paper's release nothing depends on which non-touching pairs the neighbour
@@ -384,18 +407,7 @@ fn the_verlet_skin_does_not_change_a_crushing_run_under_the_paper_release() {
     // run bit for bit: the reason the paper-release campaigns (`paper`, `paper-limit`,
     // `paper-m-sweep`) may raise `skin_factor` for speed alone (docs/benchmark.md, "The Verlet
     // skin in late crushing stages").
-    let thin = crushed_with_skin(ReleaseMode::Paper, 1000, 0.1, 9);
-    let wide = crushed_with_skin(ReleaseMode::Paper, 1000, 1.0, 9);
-    println!(
-        "paper release: {} breakages, N {}, rebuilds {} (skin 0.1) and {} (skin 1.0)",
-        thin.n_broken,
-        thin.world.particles.len(),
-        thin.world.counters.rebuilds,
-        wide.world.counters.rebuilds
-    );
-    assert!(thin.n_broken >= 10, "the run must crush");
-    assert!(thin.world.counters.rebuilds > 2 * wide.world.counters.rebuilds);
-    assert!(state_bits(&thin) == state_bits(&wide));
+    assert_the_skin_changes_nothing(ReleaseMode::Paper, 1000, 9, 10);
 }
 
 #[test]
@@ -408,16 +420,5 @@ fn the_verlet_skin_does_not_change_a_crushing_run_under_the_ramp_release() {
     // old rule this scene, run as a scene file with `dembreak sim`, ends its 16 MPa stage at
     // N 215 with skin 0.1 and N 221 with skin 1.0; with the new rule at N 212 with both
     // (docs/benchmark.md, "The Verlet skin and the ramp release").
-    let thin = crushed_with_skin(ReleaseMode::Ramp, 5000, 0.1, 16);
-    let wide = crushed_with_skin(ReleaseMode::Ramp, 5000, 1.0, 16);
-    println!(
-        "ramp release: {} breakages, N {}, rebuilds {} (skin 0.1) and {} (skin 1.0)",
-        thin.n_broken,
-        thin.world.particles.len(),
-        thin.world.counters.rebuilds,
-        wide.world.counters.rebuilds
-    );
-    assert!(thin.n_broken >= 30, "the run must crush");
-    assert!(thin.world.counters.rebuilds > 2 * wide.world.counters.rebuilds);
-    assert!(state_bits(&thin) == state_bits(&wide));
+    assert_the_skin_changes_nothing(ReleaseMode::Ramp, 5000, 16, 30);
 }
