@@ -1,44 +1,50 @@
 #!/usr/bin/env bash
-# The paper study's simulations not yet committed, in priority order, as two queues of one
-# core each (scripts/paper_queue.sh, which skips every simulation whose summary is already in
-# results/paper/runs/). Start it again after any interruption or on a fresh machine: finished
-# simulations are skipped, unfinished ones resume from their checkpoints if the run folders
-# are still there, and start again otherwise.
+# Runs the paper study's simulations not yet committed, as two queues of one core each, in the
+# order of scripts/paper_plan.txt (one line per simulation: `QUEUE CAMPAIGN SIM`, QUEUE a or
+# b; `#` starts a comment). Each queue reads that file again before each simulation and takes
+# its first line whose summary is not in results/paper/runs/<campaign>/, so an edit of the
+# file (a new priority, a new campaign) takes effect at the next simulation without a
+# restart. Start it again after any interruption or on a fresh machine: finished simulations
+# are skipped, unfinished ones resume from their checkpoints if the run folders are still
+# there, and start again otherwise (scripts/paper_queue.sh).
 #
-#   bash scripts/paper_plan.sh BINARY RUNS_DIR
+#   bash scripts/paper_plan.sh BINARY RUNS_DIR [PLAN]
 #
 # BINARY    a copy of the study's binary (results/paper/README.md, "Commands": 54422bd)
 # RUNS_DIR  where the run folders go: RUNS_DIR/<campaign>-a and RUNS_DIR/<campaign>-b, one per
 #           queue (not committed)
+# PLAN      the plan file (default scripts/paper_plan.txt)
 #
-# Logs: RUNS_DIR/plan-a.log and RUNS_DIR/plan-b.log. Priority: the 3 seeds of `paper`, then
-# the m sweep with one seed per modulus (the fit of the NCL slope against m/6 needs moduli
-# other than 3.3), then its second seeds, then `paper-limit` and `paper-fines`.
+# Logs: RUNS_DIR/plan-a.log and RUNS_DIR/plan-b.log. A simulation that does not end (its
+# queue stops on it) is skipped by that queue until the plan is started again.
 set -uo pipefail
-[ $# -eq 2 ] || { echo "usage: $0 BINARY RUNS_DIR" >&2; exit 2; }
+[ $# -ge 2 ] && [ $# -le 3 ] || { echo "usage: $0 BINARY RUNS_DIR [PLAN]" >&2; exit 2; }
 bin=$(realpath "$1"); runs=$2
 cd "$(dirname "$0")/.."
+plan=$(realpath "${3:-scripts/paper_plan.txt}")
+[ -f "$plan" ] || { echo "$0: no plan file $plan" >&2; exit 2; }
 mkdir -p "$runs"
-queue() {  # queue LETTER CAMPAIGN:SIM...
-    local letter=$1; shift
-    local item campaign sim
-    for item in "$@"; do
-        campaign=${item%%:*}; sim=${item#*:}
-        bash scripts/paper_queue.sh "$bin" "campaigns/$campaign.yaml" "$runs/$campaign-$letter" "$sim" \
-            || echo "[$(date -u +%FT%TZ)] $campaign $sim: the queue stopped (see its log); going on" >&2
-    done
+next() {  # next LETTER SKIPPED: the first "CAMPAIGN SIM" of LETTER not committed nor skipped
+    local letter=$1 skipped=$2 q campaign sim rest
+    while read -r q campaign sim rest; do
+        [ "$q" = "$letter" ] || continue
+        [ -f "results/paper/runs/$campaign/$sim.json" ] && continue
+        case " $skipped " in *" $campaign:$sim "*) continue ;; esac
+        echo "$campaign $sim"; return 0
+    done < <(sed 's/#.*//' "$plan")
+    return 1
 }
-queue a paper:p-m3.3-s3 \
-    paper-m-sweep:fmax-m5-s1 paper-m-sweep:fmax-m8-s1 \
-    paper-m-sweep:q-m5-s2 paper-m-sweep:fmax-m5-s2 paper-m-sweep:q-m8-s2 \
-    paper-limit:q-m3.3-s2 paper-limit:fmax-m3.3-s1 paper-limit:sigma1-m3.3-s1 paper-limit:p-m3.3-s1 \
-    paper-limit:fmax-m3.3-s3 paper-limit:sigma1-m3.3-s3 paper-limit:p-m3.3-s3 \
-    paper-fines:fmax-m3.3-s1 paper-fines:q-m3.3-s3 paper-fines:fmax-m3.3-s3 \
-    >>"$runs/plan-a.log" 2>&1 &
-queue b paper:p-m3.3-s2 \
-    paper-m-sweep:q-m2.5-s1 paper-m-sweep:q-m5-s1 paper-m-sweep:fmax-m2.5-s1 \
-    paper-m-sweep:q-m2.5-s2 paper-m-sweep:fmax-m2.5-s2 paper-m-sweep:fmax-m8-s2 \
-    paper-limit:q-m3.3-s3 paper-limit:fmax-m3.3-s2 paper-limit:sigma1-m3.3-s2 paper-limit:p-m3.3-s2 \
-    paper-fines:q-m3.3-s2 paper-fines:fmax-m3.3-s2 \
-    >>"$runs/plan-b.log" 2>&1 &
+queue() {  # queue LETTER
+    local letter=$1 skipped="" item campaign sim
+    while item=$(next "$letter" "$skipped"); do
+        campaign=${item% *}; sim=${item#* }
+        if ! bash scripts/paper_queue.sh "$bin" "campaigns/$campaign.yaml" "$runs/$campaign-$letter" "$sim"; then
+            echo "[$(date -u +%FT%TZ)] $campaign $sim: the queue stopped (see its log); skipped until the plan starts again" >&2
+            skipped="$skipped $campaign:$sim"
+        fi
+    done
+    echo "[$(date -u +%FT%TZ)] queue $letter: nothing left in $plan"
+}
+queue a >>"$runs/plan-a.log" 2>&1 &
+queue b >>"$runs/plan-b.log" 2>&1 &
 wait

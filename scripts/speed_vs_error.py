@@ -2,13 +2,20 @@
 """Speed against error for a campaign of one-at-a-time variants (campaigns/speed-vs-error.yaml,
 campaigns/fines-scaling.yaml).
 
-Usage: python3 scripts/speed_vs_error.py DIR [--reference ref]
+Usage: python3 scripts/speed_vs_error.py DIR [--reference ref] [--reference-from REFDIR]
+                                          [--out OUT]
 
 A campaign of several criteria gets one set of tables per criterion (variants are compared
 with the reference of the same criterion and seed); the plot shows the first criterion.
 
 Reads DIR/manifest.json, DIR/summary.json (written by `dembreak summary DIR --json`) and the
-/series of every DIR/<name>.h5, and writes into DIR:
+/series of every DIR/<name>.h5. A DIR without manifest.json is a folder of committed records
+(as scripts/paper_queue.sh writes them under results/paper/runs/<campaign>/): per simulation
+<name>.json (`dembreak summary --json` of its file) and <name>.run.json (scripts/compact.py),
+the variant read from the name, `<criterion>-m<modulus>-s<seed>-<variant>`.
+--reference-from REFDIR takes the reference runs from such a folder of another campaign (the
+simulations without a variant label, e.g. results/paper/runs/paper), matched by criterion,
+Weibull modulus and seed; they get the label of --reference. Writes into OUT (default DIR):
   table.md    one row per variant: speed-up and errors against the reference, mean over the
               seeds that both finished, with the seed-to-seed spread of the reference beside;
   table.json  the same numbers, and the per-seed values;
@@ -57,12 +64,14 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 
 import h5py
 import numpy as np
 
 from dembreak_py import finite, mean_sd
+from figures import load
 
 
 def series(path):
@@ -241,31 +250,107 @@ METRICS = [
 ]
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("dir")
-    ap.add_argument("--reference", default="ref", help="label of the reference variant")
-    a = ap.parse_args()
-    d = a.dir
+NAME = re.compile(r"^(?P<crit>[^-]+)-m(?P<m>[0-9.]+)-s(?P<seed>[0-9]+)(?:-(?P<variant>.+))?$")
+
+
+def record_sims(d):
+    """Simulations of a folder of committed records: dicts with name, criterion, m, seed,
+    variant (None without a label), summary and the .run.json path."""
+    sims = []
+    for f in sorted(os.listdir(d)):
+        if not f.endswith(".run.json"):
+            continue
+        name = f[: -len(".run.json")]
+        m = NAME.match(name)
+        jpath = os.path.join(d, name + ".json")
+        if m is None or not os.path.exists(jpath):
+            sys.exit(f"{os.path.join(d, f)}: not a committed record (needs a name "
+                     "<criterion>-m<modulus>-s<seed>[-<variant>] and its <name>.json beside it)")
+        s = json.load(open(jpath))
+        s = s[0] if isinstance(s, list) else s
+        sims.append({"name": name, "criterion": m["crit"], "m": float(m["m"]),
+                     "seed": int(m["seed"]), "variant": m["variant"], "summary": s,
+                     "path": os.path.join(d, f)})
+    if not sims:
+        sys.exit(f"{d}: no manifest.json and no committed records (<name>.run.json)")
+    return sims
+
+
+def campaign_sims(d):
+    """Simulations of a campaign's output folder (manifest.json, summary.json, HDF5 files)."""
     manifest = json.load(open(os.path.join(d, "manifest.json")))
     summary_path = os.path.join(d, "summary.json")
     if not os.path.exists(summary_path):
         sys.exit(f"{summary_path} missing: run `dembreak summary {d} --json > {summary_path}`")
     summary = {s["name"]: s for s in json.load(open(summary_path))}
+    sims = []
+    for sim in manifest["simulations"]:
+        if sim.get("variant") is None:
+            sys.exit(f"{sim['name']}: the campaign has no variants")
+        sims.append({"name": sim["name"], "criterion": sim.get("criterion", ""),
+                     "m": sim.get("weibull_modulus"), "seed": sim["seed"],
+                     "variant": sim["variant"], "summary": summary.get(sim["name"]),
+                     "path": os.path.join(d, sim["file"])})
+    return manifest["name"], sims
+
+
+def record_series_psd(path, drop_last=False):
+    """The /series and the snapshot PSDs (as snapshot_psd) of a compact record."""
+    sim = load(path)
+    snaps = sim["snaps"][:-1] if drop_last else sim["snaps"]
+    psd = {}
+    for q in snaps:
+        s = q["sigma"] / 1e6
+        k = round(s)
+        if k < 1 or abs(s - k) > 0.05 * k:
+            continue
+        psd[k] = (np.asarray(q["sizes"]["diameter"]), np.asarray(q["sizes"]["mass_fraction"]),
+                  np.asarray(q["sizes"]["count"]).astype(float))
+    return sim["series"], psd
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("dir")
+    ap.add_argument("--reference", default="ref", help="label of the reference variant")
+    ap.add_argument("--reference-from", metavar="REFDIR",
+                    help="folder of committed records holding the reference runs")
+    ap.add_argument("--out", help="output folder (default DIR)")
+    a = ap.parse_args()
+    d = a.dir
+    out = a.out or d
+    if os.path.exists(os.path.join(d, "manifest.json")):
+        name, sims = campaign_sims(d)
+    else:
+        sims = record_sims(d)
+        name = os.path.basename(os.path.normpath(d))
+    if a.reference_from:
+        keys = {(s["criterion"], s["m"], s["seed"]) for s in sims}
+        refs = [s for s in record_sims(a.reference_from)
+                if s["variant"] is None and (s["criterion"], s["m"], s["seed"]) in keys]
+        if not refs:
+            sys.exit(f"{a.reference_from}: no run without a variant label of the criteria, "
+                     "moduli and seeds of " + d)
+        for s in refs:
+            s["variant"] = a.reference
+        sims = refs + sims
+        name += f" (reference: {os.path.normpath(a.reference_from)})"
+    unlabelled = [s["name"] for s in sims if s["variant"] is None]
+    if unlabelled:
+        sys.exit(f"{d}: simulations without a variant label: {', '.join(unlabelled)} "
+                 "(give their campaign with --reference-from)")
     runs_all = {}  # (criterion, variant, seed) -> record
     variants = []
     criteria = []
-    for sim in manifest["simulations"]:
-        crit = sim.get("criterion", "")
+    for sim in sims:
+        crit = sim["criterion"]
         if crit not in criteria:
             criteria.append(crit)
-        v = sim.get("variant")
-        if v is None:
-            sys.exit(f"{sim['name']}: the campaign has no variants")
+        v = sim["variant"]
         if v not in variants:
             variants.append(v)
-        s = summary.get(sim["name"])
-        path = os.path.join(d, sim["file"])
+        s = sim["summary"]
+        path = sim["path"]
         if s is None or s.get("status") != "done" or not os.path.exists(path):
             runs_all[(crit, v, sim["seed"])] = {
                 "name": sim["name"],
@@ -273,14 +358,16 @@ def main():
                 "stop_reason": s.get("stop_reason") if s else None,
             }
             continue
-        ser = series(path)
-        psd = snapshot_psd(path)
         truncated = s.get("stop_reason") in TRUNCATING_STOPS
+        if path.endswith(".run.json"):
+            ser, psd = record_series_psd(path, drop_last=truncated)
+        else:
+            ser = series(path)
+            psd = snapshot_psd(path, drop_last=truncated)
         if truncated and len(ser["steps"]) > 0:
             # The last stage of such a run was cut short (recorded without equilibrium) and
             # its final snapshot taken there: neither is a state to compare.
             ser = {k: v[:-1] for k, v in ser.items()}
-            psd = snapshot_psd(path, drop_last=True)
         runs_all[(crit, v, sim["seed"])] = {
             "name": sim["name"],
             "status": "done",
@@ -303,13 +390,14 @@ def main():
     plot_data = None
     for crit in criteria:
         runs = {(v, sd): r for (c, v, sd), r in runs_all.items() if c == crit}
-        lines, js, pd = analyse(runs, variants, a.reference, manifest["name"], crit,
+        lines, js, pd = analyse(runs, variants, a.reference, name, crit,
                                 len(criteria) > 1)
         all_lines += lines
         all_json[crit] = js
         if plot_data is None:
             plot_data = pd
-    write_outputs(d, a.reference, all_lines, all_json, plot_data, criteria)
+    os.makedirs(out, exist_ok=True)
+    write_outputs(out, a.reference, all_lines, all_json, plot_data, criteria)
 
 
 def analyse(runs, variants, reference, name, crit, several):
