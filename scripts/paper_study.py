@@ -209,9 +209,22 @@ def particle_steps(s):
     return total
 
 
+def t975(df):
+    """Student t quantile (97.5 %) for df degrees of freedom: a table to 20, then
+    1.96 + 2.37 / df (within 0.005 of the exact value beyond 20)."""
+    table = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365,
+             8: 2.306, 9: 2.262, 10: 2.228, 11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145,
+             15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093, 20: 2.086}
+    return table.get(df, 1.96 + 2.37 / df)
+
+
+def sweep_runs(results):
+    return [s for s in runs(results, "paper-m-sweep") + runs(results, "paper")
+            if s["criterion"] in ("q", "fmax")]
+
+
 def sweep(results):
-    pts = [s for s in runs(results, "paper-m-sweep") + runs(results, "paper")
-           if s["criterion"] in ("q", "fmax") and s.get("ncl_slope") is not None]
+    pts = [s for s in sweep_runs(results) if s.get("ncl_slope") is not None]
     x = [s["weibull_modulus"] / 6 for s in pts]
     y = [s["ncl_slope"] for s in pts]
     fit = None
@@ -223,9 +236,7 @@ def sweep(results):
         a0 = my - b * mx
         res = sum((c - a0 - b * a) ** 2 for a, c in zip(x, y))
         se = math.sqrt(res / (n - 2) / sxx) if n > 2 else float("nan")
-        # Student t quantile (97.5 %) for n - 2 degrees of freedom, from a short table.
-        t = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31,
-             9: 2.26, 10: 2.23}.get(n - 2, 2.0)
+        t = t975(n - 2)
         fit = {"slope": b, "intercept": a0, "slope_ci95": [b - t * se, b + t * se], "n": n}
     return pts, x, y, fit
 
@@ -242,7 +253,13 @@ def main(results):
     with open(os.path.join(results, "m_sweep.json"), "w") as f:
         json.dump({"points": [{"name": s["name"], "m": s["weibull_modulus"],
                                "ncl_slope": s["ncl_slope"], "ncl_r2": s.get("ncl_r2")}
-                              for s in pts], "fit": fit}, f, indent=1)
+                              for s in pts],
+                   "no_ncl": [{"name": s["name"], "m": s["weibull_modulus"],
+                               "stop_reason": s.get("stop_reason"),
+                               "final_stress_pa": s.get("final_stress_pa"),
+                               "n_particles": s.get("n_particles")}
+                              for s in sweep_runs(results) if s.get("ncl_slope") is None],
+                   "fit": fit}, f, indent=1)
     print(os.path.join(results, "table.md"))
     if pts:
         import matplotlib
@@ -255,7 +272,12 @@ def main(results):
             sel = [(a, b) for a, b, s in zip(x, y, pts) if s["criterion"] == c]
             if sel:
                 ax.plot(*zip(*sel), mk, label=c)
-        lim = [0, max(x + y) * 1.1]
+        none = sorted({s["weibull_modulus"] / 6 for s in sweep_runs(results)
+                       if s.get("ncl_slope") is None})
+        if none:
+            ax.plot(none, [0.0] * len(none), "x", color="grey",
+                    label="no NCL (guard in the yield avalanche)")
+        lim = [0, max(x + y + none) * 1.1]
         ax.plot(lim, lim, "k--", lw=1, label="law: slope = m/6")
         if fit:
             ax.plot(lim, [fit["intercept"] + fit["slope"] * v for v in lim], "r-", lw=1,
