@@ -14,7 +14,13 @@ table.md, table.json  one row per measure, per criterion the paper's value besid
                       `paper-ramp` (dembreak's release), with the number of runs
 m_sweep.png, m_sweep.json  NCL slope against m/6 (the compression law's 1/(2b), b = 3/m) for
                       q and Fmax/d^2 (campaigns `paper-m-sweep` and, for m = 3.3, `paper`), with
-                      the least-squares line and the 95 % confidence interval of its slope
+                      the least-squares line and the 95 % confidence interval of its slope;
+                      and, per run, the NCL slope over the matched range from the yield to
+                      SHORT_RANGE times it (ncl_slope_short), the one measure here that the
+                      summaries do not hold: the same fit as `dembreak summary`'s (log10 e
+                      against log10 sigma_v over the stages at equilibrium from the yield
+                      on, analysis::metrics::ncl_fit), cut at the upper stress, from the
+                      series of the compact record
 """
 
 import glob
@@ -218,6 +224,47 @@ def t975(df):
     return table.get(df, 1.96 + 2.37 / df)
 
 
+# Upper end of the matched NCL range, in units of the yield stress: the shortest post-yield
+# range of the m sweep's runs (Fmax/d^2 at m = 5, seed 1: 8.2 to 11.5 MPa).
+SHORT_RANGE = 1.4
+
+
+def ncl_short(s, factor=SHORT_RANGE):
+    """NCL slope -d log10 e / d log10 sigma_v over the stages at equilibrium with
+    sigma_y <= sigma_v <= factor sigma_y (least squares; None with fewer than 3 stages,
+    without a yield or without a compact record)."""
+    y, ser = s.get("yield_stress_pa"), series(s)
+    if y is None or ser is None:
+        return None
+    pts = [(math.log10(x), math.log10(e)) for x, e, ok in
+           zip(ser["sigma_v"], ser["void_ratio"], ser["equilibrium"])
+           if ok and x is not None and e is not None and x > 0 and e > 0
+           and y <= x <= factor * y]
+    if len(pts) < 3:
+        return None
+    n = len(pts)
+    mx = sum(a for a, _ in pts) / n
+    my = sum(b for _, b in pts) / n
+    sxx = sum((a - mx) ** 2 for a, _ in pts)
+    return -sum((a - mx) * (b - my) for a, b in pts) / sxx if sxx > 0 else None
+
+
+def line(x, y):
+    """Least-squares line y = a0 + b x with the 95 % interval of b (None with fewer than 3
+    points or one x)."""
+    if len(set(x)) < 2 or len(x) < 3:
+        return None
+    n = len(x)
+    mx, my = sum(x) / n, sum(y) / n
+    sxx = sum((a - mx) ** 2 for a in x)
+    b = sum((a - mx) * (c - my) for a, c in zip(x, y)) / sxx
+    a0 = my - b * mx
+    res = sum((c - a0 - b * a) ** 2 for a, c in zip(x, y))
+    se = math.sqrt(res / (n - 2) / sxx)
+    t = t975(n - 2)
+    return {"slope": b, "intercept": a0, "slope_ci95": [b - t * se, b + t * se], "n": n}
+
+
 def sweep_runs(results):
     return [s for s in runs(results, "paper-m-sweep") + runs(results, "paper")
             if s["criterion"] in ("q", "fmax")]
@@ -227,17 +274,7 @@ def sweep(results):
     pts = [s for s in sweep_runs(results) if s.get("ncl_slope") is not None]
     x = [s["weibull_modulus"] / 6 for s in pts]
     y = [s["ncl_slope"] for s in pts]
-    fit = None
-    if len(set(x)) >= 2 and len(x) >= 3:
-        n = len(x)
-        mx, my = sum(x) / n, sum(y) / n
-        sxx = sum((a - mx) ** 2 for a in x)
-        b = sum((a - mx) * (c - my) for a, c in zip(x, y)) / sxx
-        a0 = my - b * mx
-        res = sum((c - a0 - b * a) ** 2 for a, c in zip(x, y))
-        se = math.sqrt(res / (n - 2) / sxx) if n > 2 else float("nan")
-        t = t975(n - 2)
-        fit = {"slope": b, "intercept": a0, "slope_ci95": [b - t * se, b + t * se], "n": n}
+    fit = line(x, y)
     return pts, x, y, fit
 
 
@@ -251,9 +288,14 @@ def main(results):
     with open(os.path.join(results, "table.json"), "w") as f:
         json.dump({"criteria": data, "runs": stops}, f, indent=1)
     with open(os.path.join(results, "m_sweep.json"), "w") as f:
+        short = [(s["weibull_modulus"] / 6, ncl_short(s)) for s in pts]
+        short = [(a, b) for a, b in short if b is not None]
         json.dump({"points": [{"name": s["name"], "m": s["weibull_modulus"],
-                               "ncl_slope": s["ncl_slope"], "ncl_r2": s.get("ncl_r2")}
+                               "ncl_slope": s["ncl_slope"], "ncl_r2": s.get("ncl_r2"),
+                               "ncl_slope_short": ncl_short(s)}
                               for s in pts],
+                   "short_range_factor": SHORT_RANGE,
+                   "fit_short": line([a for a, _ in short], [b for _, b in short]),
                    "no_ncl": [{"name": s["name"], "m": s["weibull_modulus"],
                                "stop_reason": s.get("stop_reason"),
                                "final_stress_pa": s.get("final_stress_pa"),
