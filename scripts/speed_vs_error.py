@@ -14,8 +14,8 @@ Reads DIR/manifest.json, DIR/summary.json (written by `dembreak summary DIR --js
 <name>.json (`dembreak summary --json` of its file) and <name>.run.json (scripts/compact.py),
 the variant read from the name, `<criterion>-m<modulus>-s<seed>-<variant>`.
 --reference-from REFDIR takes the reference runs from such a folder of another campaign (the
-simulations without a variant label, e.g. results/paper/runs/paper), matched by criterion,
-Weibull modulus and seed; they get the label of --reference. Writes into OUT (default DIR):
+simulations without a variant label, e.g. results/paper/runs/paper): every seed of the criteria
+and Weibull moduli of DIR, paired with DIR's runs by seed; they get the label of --reference. Writes into OUT (default DIR):
   table.md    one row per variant: speed-up and errors against the reference, mean over the
               seeds that both finished, with the seed-to-seed spread of the reference beside;
   table.json  the same numbers, and the per-seed values;
@@ -325,12 +325,14 @@ def main():
         sims = record_sims(d)
         name = os.path.basename(os.path.normpath(d))
     if a.reference_from:
-        keys = {(s["criterion"], s["m"], s["seed"]) for s in sims}
+        # Every seed of the criteria and moduli compared: the seeds without a variant run
+        # still count in the reference's seed-to-seed spread (the noise floor).
+        keys = {(s["criterion"], s["m"]) for s in sims}
         refs = [s for s in record_sims(a.reference_from)
-                if s["variant"] is None and (s["criterion"], s["m"], s["seed"]) in keys]
+                if s["variant"] is None and (s["criterion"], s["m"]) in keys]
         if not refs:
-            sys.exit(f"{a.reference_from}: no run without a variant label of the criteria, "
-                     "moduli and seeds of " + d)
+            sys.exit(f"{a.reference_from}: no run without a variant label of the criteria "
+                     "and moduli of " + d)
         for s in refs:
             s["variant"] = a.reference
         sims = refs + sims
