@@ -15,8 +15,9 @@ table.md, table.json  one row per measure, per criterion the paper's value besid
 m_sweep.png, m_sweep.json  NCL slope against m/6 (the compression law's 1/(2b), b = 3/m) for
                       q and Fmax/d^2 (campaigns `paper-m-sweep` and, for m = 3.3, `paper`), with
                       the least-squares line and the 95 % confidence interval of its slope;
-                      and, per run, the NCL slope over the matched range from the yield to
-                      SHORT_RANGE times it (ncl_slope_short), the one measure here that the
+                      and, per run that reached SHORT_RANGE times its yield in equilibrium, the
+                      NCL slope over that matched range (ncl_slope_short; its own fit,
+                      fit_short, drawn dotted), the one measure here that the
                       summaries do not hold: the same fit as `dembreak summary`'s (log10 e
                       against log10 sigma_v over the stages at equilibrium from the yield
                       on, analysis::metrics::ncl_fit), cut at the upper stress, from the
@@ -33,7 +34,8 @@ from dembreak_py import mean_sd, read_summary_json
 
 CRITERIA = ["q", "fmax", "sigma1", "p"]
 # The study's campaigns (results/paper/runs/<campaign>/), in the order the run table lists them.
-CAMPAIGNS = ["paper", "paper-ramp", "paper-fines", "paper-limit", "paper-m-sweep"]
+CAMPAIGNS = ["paper", "paper-ramp", "paper-fines", "paper-limit", "paper-m-sweep",
+             "paper-fines-sweep"]
 # The paper's reported values (docs: ../shared/reference/physics.md, section 3), as text.
 PAPER = {
     "yield stress (MPa)": {"q": "~11", "fmax": "between", "sigma1": "between", "p": "~5"},
@@ -231,10 +233,12 @@ SHORT_RANGE = 1.4
 
 def ncl_short(s, factor=SHORT_RANGE):
     """NCL slope -d log10 e / d log10 sigma_v over the stages at equilibrium with
-    sigma_y <= sigma_v <= factor sigma_y (least squares; None with fewer than 3 stages,
-    without a yield or without a compact record)."""
+    sigma_y <= sigma_v <= factor sigma_y (least squares). None for a run that did not reach
+    factor sigma_y in equilibrium (its range would not be the matched one), with fewer than
+    3 stages, without a yield or without a compact record."""
     y, ser = s.get("yield_stress_pa"), series(s)
-    if y is None or ser is None:
+    top = settled(s)[0]
+    if y is None or ser is None or top is None or top < factor * y * (1 - 1e-9):
         return None
     pts = [(math.log10(x), math.log10(e)) for x, e, ok in
            zip(ser["sigma_v"], ser["void_ratio"], ser["equilibrium"])
@@ -285,17 +289,18 @@ def main(results):
         f.write("\n".join(rows) + "\n\n## Runs\n\n")
         f.write("\n".join(stops) + "\n")
     pts, x, y, fit = sweep(results)
+    short = [(s["weibull_modulus"] / 6, ncl_short(s)) for s in pts]
+    short = [(a, b) for a, b in short if b is not None]
+    fit_short = line([a for a, _ in short], [b for _, b in short])
     with open(os.path.join(results, "table.json"), "w") as f:
         json.dump({"criteria": data, "runs": stops}, f, indent=1)
     with open(os.path.join(results, "m_sweep.json"), "w") as f:
-        short = [(s["weibull_modulus"] / 6, ncl_short(s)) for s in pts]
-        short = [(a, b) for a, b in short if b is not None]
         json.dump({"points": [{"name": s["name"], "m": s["weibull_modulus"],
                                "ncl_slope": s["ncl_slope"], "ncl_r2": s.get("ncl_r2"),
                                "ncl_slope_short": ncl_short(s)}
                               for s in pts],
                    "short_range_factor": SHORT_RANGE,
-                   "fit_short": line([a for a, _ in short], [b for _, b in short]),
+                   "fit_short": fit_short,
                    "no_ncl": [{"name": s["name"], "m": s["weibull_modulus"],
                                "stop_reason": s.get("stop_reason"),
                                "final_stress_pa": s.get("final_stress_pa"),
@@ -319,12 +324,17 @@ def main(results):
         if none:
             ax.plot(none, [0.0] * len(none), "x", color="grey",
                     label="no NCL (guard in the yield avalanche)")
-        lim = [0, max(x + y + none) * 1.1]
+        lim = [0, max(x + none) * 1.1]
         ax.plot(lim, lim, "k--", lw=1, label="law: slope = m/6")
         if fit:
             ax.plot(lim, [fit["intercept"] + fit["slope"] * v for v in lim], "r-", lw=1,
                     label="fit: %.2f (95 %%: %.2f to %.2f)" % (
                         fit["slope"], *fit["slope_ci95"]))
+        if fit_short:
+            ax.plot(lim, [fit_short["intercept"] + fit_short["slope"] * v for v in lim], "r:",
+                    lw=1, label="fit, yield to %.1f x yield (%d runs): %.2f (%.2f to %.2f)" % (
+                        SHORT_RANGE, fit_short["n"], fit_short["slope"],
+                        *fit_short["slope_ci95"]))
         ax.set_xlabel("m / 6 (the law's NCL slope 1/(2b))")
         ax.set_ylabel("NCL slope of the run")
         ax.legend(fontsize=7)
