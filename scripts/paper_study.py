@@ -244,13 +244,8 @@ def ncl_short(s, factor=SHORT_RANGE):
            zip(ser["sigma_v"], ser["void_ratio"], ser["equilibrium"])
            if ok and x is not None and e is not None and x > 0 and e > 0
            and y <= x <= factor * y]
-    if len(pts) < 3:
-        return None
-    n = len(pts)
-    mx = sum(a for a, _ in pts) / n
-    my = sum(b for _, b in pts) / n
-    sxx = sum((a - mx) ** 2 for a, _ in pts)
-    return -sum((a - mx) * (b - my) for a, b in pts) / sxx if sxx > 0 else None
+    f = line([a for a, _ in pts], [b for _, b in pts])
+    return -f["slope"] if f else None
 
 
 def line(x, y):
@@ -289,16 +284,16 @@ def main(results):
         f.write("\n".join(rows) + "\n\n## Runs\n\n")
         f.write("\n".join(stops) + "\n")
     pts, x, y, fit = sweep(results)
-    short = [(s["weibull_modulus"] / 6, ncl_short(s)) for s in pts]
-    short = [(a, b) for a, b in short if b is not None]
-    fit_short = line([a for a, _ in short], [b for _, b in short])
+    short = [ncl_short(s) for s in pts]
+    fit_short = line([a for a, b in zip(x, short) if b is not None],
+                     [b for b in short if b is not None])
     with open(os.path.join(results, "table.json"), "w") as f:
         json.dump({"criteria": data, "runs": stops}, f, indent=1)
     with open(os.path.join(results, "m_sweep.json"), "w") as f:
         json.dump({"points": [{"name": s["name"], "m": s["weibull_modulus"],
                                "ncl_slope": s["ncl_slope"], "ncl_r2": s.get("ncl_r2"),
-                               "ncl_slope_short": ncl_short(s)}
-                              for s in pts],
+                               "ncl_slope_short": b}
+                              for s, b in zip(pts, short)],
                    "short_range_factor": SHORT_RANGE,
                    "fit_short": fit_short,
                    "no_ncl": [{"name": s["name"], "m": s["weibull_modulus"],

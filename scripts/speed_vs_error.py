@@ -104,14 +104,20 @@ def snapshot_psd(path, drop_last=False):
             names = names[:-1]
         for name in names:
             g = f["snapshots"][name]
-            s = float(g.attrs["sigma_v"]) / 1e6
-            k = round(s)
-            if k < 1 or abs(s - k) > 0.05 * k or "sizes" not in g:
+            k = whole_mpa(float(g.attrs["sigma_v"]))
+            if k is None or "sizes" not in g:
                 continue
             out[k] = (np.asarray(g["sizes"]["diameter"][...]),
                       np.asarray(g["sizes"]["mass_fraction"][...]),
                       np.asarray(g["sizes"]["count"][...]).astype(float))
     return out
+
+
+def whole_mpa(sigma_pa):
+    """The whole number of MPa (>= 1) within 5 % of which a snapshot's stress lies, or None."""
+    s = sigma_pa / 1e6
+    k = round(s)
+    return k if k >= 1 and abs(s - k) <= 0.05 * k else None
 
 
 def psd_fractal(d, n):
@@ -300,9 +306,8 @@ def record_series_psd(path, drop_last=False):
     snaps = sim["snaps"][:-1] if drop_last else sim["snaps"]
     psd = {}
     for q in snaps:
-        s = q["sigma"] / 1e6
-        k = round(s)
-        if k < 1 or abs(s - k) > 0.05 * k:
+        k = whole_mpa(q["sigma"])
+        if k is None:
             continue
         psd[k] = (np.asarray(q["sizes"]["diameter"]), np.asarray(q["sizes"]["mass_fraction"]),
                   np.asarray(q["sizes"]["count"]).astype(float))
