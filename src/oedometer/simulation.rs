@@ -15,9 +15,11 @@ use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
 use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain};
 use crate::breakage::inherit::inherited_overlaps;
 use crate::breakage::{principal_stresses, WeibullStrength};
+use crate::dynamics::integration::fines_inertia_factor;
 use crate::dynamics::particles::NewParticle;
 use crate::error::{CheckpointError, Error, InvalidValue};
 use crate::geometry::volume::{solid_volume, SolidVolume};
+use crate::math::norm;
 use crate::pipeline::world::SiblingRelease;
 use crate::pipeline::{StepError, World, WorldState};
 use rayon::prelude::*;
@@ -594,11 +596,42 @@ impl Simulation {
                 self.check_stop();
             }
             Err(e) => {
-                self.stop = Some(StopReason::Failed(e.to_string()));
+                self.stop = Some(StopReason::Failed(self.failure_message(&e)));
                 return None;
             }
         }
         self.series.last()
+    }
+
+    /// The message of a failed step: the error, and for an escape the particle's diameter,
+    /// speed and integration inertia, which say whether a fast fine scaled by
+    /// `numerics.fines_inertia_diameter` went through the wall (docs/physics.md, "Inertia
+    /// scaling of the fines", the impact condition).
+    fn failure_message(&self, e: &StepError) -> String {
+        let StepError::Escaped { id, .. } = e else {
+            return e.to_string();
+        };
+        let p = &self.world.particles;
+        let Some(k) = p.id.iter().position(|x| x == id) else {
+            return e.to_string();
+        };
+        let r = p.radius[k];
+        let fines = fines_inertia_factor(r, p.fines_inertia_radius);
+        let mut msg = format!(
+            "{e} (diameter {:.3e} m, speed {:.3} m/s, integration inertia x{} = density_scale {} x fines factor {})",
+            2.0 * r,
+            norm(p.velocity[k]),
+            p.density_scale * fines,
+            p.density_scale,
+            fines
+        );
+        if fines > 1.0 {
+            msg.push_str(
+                "; a fine with scaled inertia hit at speed is buried deeper than its radius \
+                 (docs/physics.md, \"Inertia scaling of the fines\": the impact condition)",
+            );
+        }
+        msg
     }
 
     fn stage_inner(

@@ -2,13 +2,16 @@
 //! follows the reference diameter, the true masses are kept for everything reported and for
 //! gravity, the option changes nothing when no grain is a fine, a scaled world resumes bit
 //! for bit from its state, and a loaded packing with fines comes to the same quasi-static
-//! equilibrium as without the scaling.
+//! equilibrium as without the scaling. And where it is not valid: a scaled fine hit at the
+//! speed of a fragment thrown by the paper's release is buried, and goes through a platen, as
+//! Hertz's impact of its scaled mass predicts (docs/physics.md, the impact condition).
 
-use crate::common::physics::{silica, sphere_mass};
+use crate::common::physics::{e_star, measure_impact, moving, rel, silica, sphere_mass, Hertz};
 use dembreak::dynamics::particles::NewParticle;
 use dembreak::dynamics::IntegrationParameters;
 use dembreak::geometry::Wall;
 use dembreak::oedometer::{SceneConfig, Simulation};
+use dembreak::pipeline::StepError;
 use dembreak::pipeline::WorldState;
 use dembreak::World;
 
@@ -273,4 +276,143 @@ fn a_loaded_packing_with_fines_reaches_the_same_quasi_static_equilibrium_with_sc
         e[1],
         (e[0] - e[1]).abs()
     );
+}
+
+/// The hard case of the fines sweep (q seed 1, d_ref 0.25 mm, `campaigns/paper-fines-sweep.yaml`):
+/// a fine of 2 mm / 256 = 7.8 um, its inertia x1000 (density scaling) x (0.25 / 0.0078)^2 =
+/// 1024 (fines scaling), hit by a 1 mm fragment that the paper's full-force release throws at
+/// 18 m/s. `fines` = `numerics.fines_inertia_diameter`. The time step is fixed at 1/500 of the
+/// Hertz contact time, so that the overlap is the impact's and not the step's.
+fn fine_hit_at_release_speed(fines: Option<f64>) -> (World, Hertz) {
+    let (r, big, v): (f64, f64, f64) = (2e-3 / 512.0, 0.5e-3, 18.0);
+    let mat = silica(0.0, None);
+    let probe = |dt: Option<f64>| {
+        let params = IntegrationParameters {
+            density_scale: 1000.0,
+            fines_inertia_diameter: fines,
+            dt_fixed: dt,
+            ..IntegrationParameters::default()
+        };
+        let mut w = World::new(mat.clone(), params, Vec::<Wall>::new()).unwrap();
+        w.add_particles(&[
+            NewParticle::at_rest([0.0; 3], r),
+            moving([-(big + r + 1e-7), 0.0, 0.0], [v, 0.0, 0.0], big),
+        ]);
+        w
+    };
+    let w = probe(None);
+    let p = &w.particles;
+    let hertz = Hertz {
+        e_star: e_star(&mat),
+        r_star: r * big / (r + big),
+        m_star: 1.0 / (p.inv_mass[0] + p.inv_mass[1]),
+        v,
+    };
+    (probe(Some(hertz.contact_time() / 500.0)), hertz)
+}
+
+#[test]
+fn a_scaled_fine_hit_at_the_speed_of_a_released_fragment_is_buried_six_radii_deep_as_hertz_predicts(
+) {
+    let overlap = |w: &World| {
+        let p = &w.particles;
+        p.radius[0] + p.radius[1] - (p.position[0][0] - p.position[1][0])
+    };
+    let approach = |w: &World| w.particles.velocity[1][0] - w.particles.velocity[0][0];
+    let mut buried = Vec::new();
+    for fines in [None, Some(0.25e-3)] {
+        let (mut w, hertz) = fine_hit_at_release_speed(fines);
+        let r = w.particles.radius[0];
+        let imp = measure_impact(&mut w, overlap, approach, |_| {}, 100_000);
+        // The parabolic peak of a contact sampled 500 times is exact to 1e-5; 1 % allows
+        // for the grain's own slowing (m* is that of the pair, as in Hertz's solution).
+        assert!(
+            rel(imp.delta_max, hertz.delta_max()).abs() < 0.01,
+            "{fines:?}: delta_max {} against Hertz {}",
+            imp.delta_max,
+            hertz.delta_max()
+        );
+        // The closed form of docs/physics.md for a fine hit by a much heavier grain:
+        // delta / r = (5 pi / 4 rho_eff v^2 / E*)^(2/5), rho_eff its integration density.
+        let rho_eff = 2650.0 * 1000.0 * fines.map_or(1.0, |d| (d / (2.0 * r)).powi(2));
+        let closed =
+            (5.0 * std::f64::consts::PI / 4.0 * rho_eff * 18.0 * 18.0 / hertz.e_star).powf(0.4);
+        assert!(
+            rel(imp.delta_max / r, closed).abs() < 0.01,
+            "{fines:?}: delta/r {} against {closed}",
+            imp.delta_max / r
+        );
+        println!(
+            "fines {fines:?}: delta_max / r = {:.4} (Hertz {:.4}, closed form {closed:.4})",
+            imp.delta_max / r,
+            hertz.delta_max() / r
+        );
+        buried.push(imp.delta_max / r);
+    }
+    // Unscaled (density scaling only) the fine is dented by 0.38 r; scaled x1024 (the factor
+    // grows as d_ref^2) it is buried by 6.1 r, three times its own diameter: 1024^(2/5) = 16
+    // times deeper.
+    assert!(buried[0] < 0.4, "unscaled: {}", buried[0]);
+    assert!(buried[1] > 6.0, "scaled: {}", buried[1]);
+    assert!(rel(buried[1] / buried[0], 1024f64.powf(0.4)).abs() < 0.01);
+}
+
+#[test]
+fn a_scaled_fine_thrown_at_a_platen_goes_through_it_where_the_unscaled_one_bounces_off() {
+    // The same fine, thrown up at the top platen (normal -z) at 15.7 m/s, the speed at which
+    // the fine of the sweep's failure left the fragment that hit it. Hertz on a wall of the
+    // grain material: delta / r = (5 pi / 4 rho_eff v^2 / E*)^(2/5) = 0.34 unscaled, 5.5
+    // scaled, and a sphere lies wholly beyond the wall once delta > 2 r.
+    let (r, v): (f64, f64) = (2e-3 / 512.0, 15.7);
+    let mat = silica(0.0, None);
+    for fines in [None, Some(0.25e-3)] {
+        let factor = 1000.0 * fines.map_or(1.0, |d| (d / (2.0 * r)).powi(2));
+        let hertz = Hertz {
+            e_star: e_star(&mat),
+            r_star: r,
+            m_star: sphere_mass(2650.0, r) * factor,
+            v,
+        };
+        let params = IntegrationParameters {
+            density_scale: 1000.0,
+            fines_inertia_diameter: fines,
+            dt_fixed: Some(hertz.contact_time() / 500.0),
+            ..IntegrationParameters::default()
+        };
+        let platen = Wall::plane([0.0, 0.0, 0.0], [0.0, 0.0, -1.0]);
+        let mut w = World::new(mat.clone(), params, vec![platen]).unwrap();
+        w.add_particles(&[moving([0.0, 0.0, -r - 1e-8], [0.0, 0.0, v], r)]);
+        let mut deepest = 0.0f64;
+        let mut outcome = None;
+        for _ in 0..100_000 {
+            let step = w.step();
+            // The state of the failing step is kept: the overlap that failed it counts.
+            deepest = deepest.max(w.particles.position[0][2] + r);
+            if let Err(e) = step {
+                outcome = Some(e);
+                break;
+            }
+            if w.particles.velocity[0][2] < 0.0 && w.particles.position[0][2] < -r {
+                break;
+            }
+        }
+        println!(
+            "fines {fines:?}: deepest overlap / r = {:.4} (Hertz {:.4}), outcome {outcome:?}",
+            deepest / r,
+            hertz.delta_max() / r
+        );
+        if fines.is_none() {
+            assert!(outcome.is_none(), "unscaled: {outcome:?}");
+            assert!(w.particles.velocity[0][2] < 0.0, "unscaled: no rebound");
+            assert!(rel(deepest, hertz.delta_max()).abs() < 0.01, "{deepest}");
+            assert!(deepest / r < 0.35, "unscaled: {}", deepest / r);
+        } else {
+            assert!(hertz.delta_max() / r > 5.0, "{}", hertz.delta_max() / r);
+            match outcome {
+                Some(StepError::Escaped { id, wall, .. }) => assert_eq!((id, wall), (0, 0)),
+                other => panic!("scaled: expected the escape, got {other:?} (deepest {deepest})"),
+            }
+            assert!(deepest > 2.0 * r);
+        }
+    }
 }

@@ -582,7 +582,9 @@ fn expect_failure(
         .map(|e| e.to_string())
         .collect();
     assert!(
-        allowed.contains(&msg),
+        allowed
+            .iter()
+            .any(|a| *a == msg || msg.starts_with(&format!("{a} ("))),
         "{label}: {msg} not among {allowed:?}"
     );
     sim
