@@ -49,7 +49,10 @@ pub struct IntegrationParameters {
     /// of a particle of diameter d_ref; the automatic time step is then set by
     /// max(d_min, d_ref), not by the smallest fragment. Body forces (gravity) and every
     /// reported mass and energy keep the true masses. For quasi-static loading only (see
-    /// docs/physics.md, "Inertia scaling of the fines"). m, finite and > 0; `None` turns it
+    /// docs/physics.md, "Inertia scaling of the fines"), and where grains move fast (the
+    /// fragments of the paper's full-force release) only while a scaled fine hit at speed v
+    /// stays on its side of the contact, (5 pi / 4 rho_eff v^2 / E*)^(2/5) < 1 with rho_eff
+    /// its integration density (the impact condition there). m, finite and > 0; `None` turns it
     /// off (the integration is then exactly that without the option). Default `None`.
     pub fines_inertia_diameter: Option<f64>,
 }
