@@ -324,8 +324,8 @@ fn a_scaled_fine_hit_at_the_speed_of_a_released_fragment_is_buried_six_radii_dee
         let (mut w, hertz) = fine_hit_at_release_speed(fines);
         let r = w.particles.radius[0];
         let imp = measure_impact(&mut w, overlap, approach, |_| {}, 100_000);
-        // The parabolic peak of a contact sampled 500 times is exact to 1e-5; 1 % allows
-        // for the grain's own slowing (m* is that of the pair, as in Hertz's solution).
+        // 500 samples per contact put the parabolic peak within 1e-5 of the integrated one;
+        // 1 % is the test's margin for the integration error of velocity Verlet at that step.
         assert!(
             rel(imp.delta_max, hertz.delta_max()).abs() < 0.01,
             "{fines:?}: delta_max {} against Hertz {}",
@@ -333,7 +333,8 @@ fn a_scaled_fine_hit_at_the_speed_of_a_released_fragment_is_buried_six_radii_dee
             hertz.delta_max()
         );
         // The closed form of docs/physics.md for a fine hit by a much heavier grain:
-        // delta / r = (5 pi / 4 rho_eff v^2 / E*)^(2/5), rho_eff its integration density.
+        // delta / r = (5 pi / 4 rho_eff v^2 / E*)^(2/5), rho_eff its integration density. It
+        // takes m* = m_fine and R* = r, 0.2 % from the pair's values here.
         let rho_eff = 2650.0 * 1000.0 * fines.map_or(1.0, |d| (d / (2.0 * r)).powi(2));
         let closed =
             (5.0 * std::f64::consts::PI / 4.0 * rho_eff * 18.0 * 18.0 / hertz.e_star).powf(0.4);
@@ -359,8 +360,8 @@ fn a_scaled_fine_hit_at_the_speed_of_a_released_fragment_is_buried_six_radii_dee
 
 #[test]
 fn a_scaled_fine_thrown_at_a_platen_goes_through_it_where_the_unscaled_one_bounces_off() {
-    // The same fine, thrown up at the top platen (normal -z) at 15.7 m/s, the speed at which
-    // the fine of the sweep's failure left the fragment that hit it. Hertz on a wall of the
+    // The same fine, thrown up at the top platen (normal -z) at 15.7 m/s, the speed towards
+    // the platen of the fine of the sweep's failure. Hertz on a wall of the
     // grain material: delta / r = (5 pi / 4 rho_eff v^2 / E*)^(2/5) = 0.34 unscaled, 5.5
     // scaled, and a sphere lies wholly beyond the wall once delta > 2 r.
     let (r, v): (f64, f64) = (2e-3 / 512.0, 15.7);
