@@ -180,8 +180,34 @@ pub struct CrushPhases {
     pub neighbour_rebuild_s: f64,
     /// Pair force pass (inside equilibration and separation).
     pub pair_forces_s: f64,
+    /// Of the pair force pass: the cross pairs' phase, when it runs as several tasks.
+    pub pair_cross_s: f64,
     /// Kick, drift, walls and second kick (inside equilibration and separation).
     pub integrate_gather_s: f64,
+}
+
+/// How the pair pass split its pairs between tasks over a run
+/// ([`crate::counters::PairSplit`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PairSplitReport {
+    /// Splits made (one per neighbour list while the pass runs as several tasks).
+    pub splits: u64,
+    /// Tasks of the last split.
+    pub tasks: u64,
+    /// Cross pairs over listed pairs, summed over the splits (`null` without a split).
+    pub cross_fraction: Option<f64>,
+    /// The busiest segment's internal pairs over all internal pairs, summed over the
+    /// splits: 1/tasks when balanced (`null` without a split).
+    pub busiest_share: Option<f64>,
+    /// Load balance of the cross-pair phase's tasks: their mean busy time over the slowest's
+    /// ([`crate::counters::TaskBusy::balance`]; 1 when balanced, `null` without a split).
+    pub cross_balance: Option<f64>,
+    /// The same for the segments' phase.
+    pub segment_balance: Option<f64>,
+    /// Slowest task's busy time, summed over the cross-pair phase's runs, s.
+    pub cross_slowest_s: f64,
+    /// The same for the segments' phase, s.
+    pub segment_slowest_s: f64,
 }
 
 /// One crushing-benchmark run.
@@ -239,6 +265,9 @@ pub struct CrushResult {
     pub rebuilds: u64,
     /// Where the wall time went.
     pub phases: CrushPhases,
+    /// How the pair pass split its pairs between parallel tasks (all zero on one thread, or
+    /// while the particles are too few for a second task).
+    pub pair_split: PairSplitReport,
     /// sigma_v and void ratio at the end (the mechanics, a check).
     pub end_sigma_v_pa: f64,
     /// Void ratio at the end.
@@ -332,6 +361,7 @@ pub fn run_crush(
         other_s: wall_s - phase_sum,
         neighbour_rebuild_s: c.neighbour_rebuild.seconds(),
         pair_forces_s: c.pair_forces.seconds(),
+        pair_cross_s: c.pair_cross.seconds(),
         integrate_gather_s: c.integrate.seconds() + c.gather.seconds(),
     };
     let p = &sim.world.particles;
@@ -375,6 +405,16 @@ pub fn run_crush(
         steps_per_breakage: (breakages > 0).then(|| c.steps as f64 / breakages as f64),
         rebuilds: c.rebuilds,
         phases,
+        pair_split: PairSplitReport {
+            splits: c.pair_split.splits,
+            tasks: c.pair_split.tasks,
+            cross_fraction: c.pair_split.cross_fraction(),
+            busiest_share: c.pair_split.busiest_share(),
+            cross_balance: c.cross_tasks.balance(),
+            segment_balance: c.segment_tasks.balance(),
+            cross_slowest_s: c.cross_tasks.slowest.as_secs_f64(),
+            segment_slowest_s: c.segment_tasks.slowest.as_secs_f64(),
+        },
         end_sigma_v_pa: sim.sigma_v(),
         end_void_ratio: e,
         fingerprint: format!("N {} broken {} e {e:.12}", p.len(), sim.n_broken),
@@ -424,9 +464,28 @@ pub fn crush_table(r: &CrushResult) -> String {
         ("other", ph.other_s),
         ("  of which neighbour rebuilds", ph.neighbour_rebuild_s),
         ("  of which pair forces", ph.pair_forces_s),
+        ("    of which cross pairs", ph.pair_cross_s),
         ("  of which kick/drift/walls", ph.integrate_gather_s),
     ] {
         out.push_str(&format!("  {name:<30} {s:>9.3} s {:>6.1} %\n", pct(s)));
+    }
+    let sp = &r.pair_split;
+    if sp.splits > 0 {
+        let share = |x: Option<f64>| x.map_or("-".into(), |x| format!("{:.1} %", 100.0 * x));
+        out.push_str(&format!(
+            "  pair split: {} tasks, {} splits, cross pairs {} of the pairs, busiest segment {} of the internal pairs\n",
+            sp.tasks,
+            sp.splits,
+            share(sp.cross_fraction),
+            share(sp.busiest_share)
+        ));
+        out.push_str(&format!(
+            "  pair tasks: cross phase slowest {:.3} s, balance {}; segment phase slowest {:.3} s, balance {} (mean task busy time / slowest)\n",
+            sp.cross_slowest_s,
+            share(sp.cross_balance),
+            sp.segment_slowest_s,
+            share(sp.segment_balance)
+        ));
     }
     out.push_str(&format!(
         "  end: sigma_v {:.3} MPa, e {:.4}; fingerprint {}\n",

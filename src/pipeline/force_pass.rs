@@ -5,12 +5,30 @@
 //! i < j) and each pair's force and torques are added to its two particles as soon as it is
 //! evaluated, so every particle sums its pair contributions in ascending pair order:
 //! - on one thread, a single loop over the pairs;
-//! - on T threads, the particles are cut into segments of whole chunks. A pair whose second
+//! - on T threads, the particles are cut into T segments of whole chunks, chosen so that the
+//!   segments' internal pairs are balanced ([`Segments::balanced_bounds`]). A pair whose second
 //!   particle lies in a later segment than its first (a *cross* pair) is evaluated first, all
-//!   of them in parallel; then the segments run in parallel, each adding first the cross pairs
-//!   that end in it (their indices are below those of all its own pairs, whose first particle
-//!   lies in the segment) and then its own pairs in order, taking the cross ones from the first
-//!   phase.
+//!   of them in parallel, in T runs (their history copied out, then back by the segment that
+//!   owns it); then the segments run in parallel, each adding first the cross pairs that end
+//!   in it (their indices are below those of all its own pairs, whose first particle lies in
+//!   the segment) and then its own pairs in order, taking the cross ones from the first phase.
+//!
+//!   Slots follow space after a spatial sort, but fragments take new slots at the end of the
+//!   array, so after much crushing a third of the pairs of a two-way split are cross pairs
+//!   (33-38 % in the late window of `bench --scene crush`; counted in
+//!   [`crate::counters::PairSplit`]). Cut by the segment of their first particle, all of them
+//!   fell to the first task; they are now cut into runs of their own.
+//!
+//!   **Balance by measured time.** A pair costs more when its spheres touch than when they
+//!   are only listed, so equal pair counts are not equal work (in that window the segment of
+//!   the early, large grains took 57 % of the second phase with 50 % of its pairs). Each
+//!   task therefore adds its busy time to its segment's or run's total, and the next split
+//!   (at the next neighbour-list build) weights each chunk's pairs by the measured cost per
+//!   pair of the segment that held it, and cuts the cross runs where the measured time per
+//!   pair, taken as constant within each former run, integrates to equal shares
+//!   ([`Segments::cross_runs`]). A split without a measurement (the first, or after a change
+//!   of thread count) balances pair counts. The split depends on timing, so it differs from
+//!   run to run, but the results do not depend on the split (next paragraph).
 //!
 //! Either way each particle's sum is taken over the same terms in the same order, so results
 //! are bitwise identical for any number of threads. (They are also those of the earlier
@@ -37,7 +55,7 @@
 
 use super::error::StepError;
 use super::release::SiblingRelease;
-use crate::counters::Counters;
+use crate::counters::{Counters, PairSplit};
 pub(crate) use crate::dynamics::contact_law::PairConst;
 pub(crate) use crate::dynamics::contact_model::Body;
 use crate::dynamics::contact_model::{Contact, ContactModel};
@@ -46,6 +64,8 @@ use crate::geometry::pairs::{PairForce, PairKey};
 use crate::geometry::{PairList, Wall};
 use crate::math::*;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
 
 /// The contact law of the pass: the `World`'s law, whose kernels the pass calls through
 /// [`ContactModel`] (a second law is a new type implementing it, and this alias).
@@ -216,8 +236,45 @@ pub(super) struct Segments {
     incoming_bounds: Vec<usize>,
     /// Contacts of the cross pairs (first phase), aligned with `cross`.
     cross_out: Vec<Option<Contact>>,
+    /// Tangential history of the cross pairs during the first phase, aligned with `cross`
+    /// (copied from the pairs' history before it, copied back by the second phase).
+    cross_shear: Vec<Vec3>,
+    /// What the last split made of the pairs, not yet added to the counters.
+    fresh: Option<PairSplit>,
+    /// Scratch of [`Segments::balanced_bounds`]: the pairs' first chunks grouped by second
+    /// chunk, and where each group starts.
+    by_j_start: Vec<usize>,
+    by_j_ci: Vec<u32>,
     /// (neighbour-list version, particles, segments) the split was made for.
     stamp: Option<(u64, usize, usize)>,
+    /// Bounds in `cross` of the first phase's tasks ([`Segments::cross_runs`]).
+    cross_tb: Vec<usize>,
+    /// Busy time (ns) of each first-phase task since the split was made.
+    cross_busy: BusyNs,
+    /// Busy time (ns) of each segment's second-phase task since the split was made.
+    seg_busy: BusyNs,
+}
+
+/// Busy nanoseconds of each parallel task, added to by the tasks themselves (a clone copies
+/// the values).
+#[derive(Debug, Default)]
+struct BusyNs(Vec<AtomicU64>);
+
+impl BusyNs {
+    fn zeros(n: usize) -> Self {
+        BusyNs((0..n).map(|_| AtomicU64::new(0)).collect())
+    }
+}
+
+impl Clone for BusyNs {
+    fn clone(&self) -> Self {
+        BusyNs(
+            self.0
+                .iter()
+                .map(|a| AtomicU64::new(a.load(Ordering::Relaxed)))
+                .collect(),
+        )
+    }
 }
 
 impl Segments {
@@ -230,10 +287,12 @@ impl Segments {
         if self.stamp == Some((version, n, s)) {
             return;
         }
-        let n_chunks = n.div_ceil(PARTICLE_CHUNK);
-        self.bounds = (0..=s)
-            .map(|q| (q * n_chunks / s * PARTICLE_CHUNK).min(n))
-            .collect();
+        let wanted = s;
+        let seg_cost = self.measured_segment_costs(wanted);
+        let cross_cost = self.measured_cross_costs(wanted);
+        self.bounds = self.balanced_bounds(keys, n, wanted, seg_cost.as_deref());
+        // At most `wanted` (fewer only where there are too few chunks to cut).
+        let s = self.count();
         self.pair_bounds = self
             .bounds
             .iter()
@@ -277,7 +336,196 @@ impl Segments {
         }
         self.cross_out.clear();
         self.cross_out.resize(self.cross.len(), None);
-        self.stamp = Some((version, n, s));
+        self.cross_tb = Self::cross_runs(self.cross.len(), s, cross_cost.as_deref());
+        self.cross_busy = BusyNs::zeros(s);
+        self.seg_busy = BusyNs::zeros(s);
+        self.stamp = Some((version, n, wanted));
+        let busiest = (0..s)
+            .map(|q| {
+                let own = self.pair_bounds[q + 1] - self.pair_bounds[q];
+                own - (self.cross_bounds[q + 1] - self.cross_bounds[q])
+            })
+            .max()
+            .unwrap_or(0);
+        self.fresh = (s > 1).then_some(PairSplit {
+            splits: 1,
+            tasks: s as u64,
+            pairs: keys.len() as u64,
+            cross: self.cross.len() as u64,
+            busiest_internal: busiest as u64,
+        });
+    }
+
+    /// Bounds (slots) of `s` segments of whole chunks that balance the segments' *internal*
+    /// pairs, those evaluated in the second phase: the least `t` for which cutting greedily,
+    /// in slot order, a new segment wherever the current one would exceed `t` internal pairs
+    /// makes at most `s` segments (found by bisection; the longest segments are then halved
+    /// until there are `s`). Fragments appended at the end of the array have few partners
+    /// among themselves, so equal slot counts left one task two thirds of that phase. With
+    /// `cost` (busy time per internal pair of each segment of the last split, see
+    /// [`Segments::measured_segment_costs`]), each chunk's pairs count with the cost of the
+    /// old segment that held the chunk, relative to the cheapest (clamped to 1..16, in
+    /// steps of 1/64).
+    fn balanced_bounds(
+        &mut self,
+        keys: &[PairKey],
+        n: usize,
+        s: usize,
+        cost: Option<&[f64]>,
+    ) -> Vec<usize> {
+        if s <= 1 {
+            return vec![0, n];
+        }
+        let c = n.div_ceil(PARTICLE_CHUNK);
+        // Weight of a pair of each chunk: the measured cost per pair of the segment that held
+        // the chunk, relative to the cheapest, in 1/64 (1 without a measurement).
+        let weight: Vec<usize> = match cost {
+            Some(cost) => {
+                let least = cost.iter().cloned().fold(f64::INFINITY, f64::min);
+                let old = &self.bounds;
+                (0..c)
+                    .map(|b| {
+                        let q = old.partition_point(|&x| x <= b * PARTICLE_CHUNK) - 1;
+                        let r = cost[q.min(cost.len() - 1)] / least;
+                        (64.0 * r.clamp(1.0, 16.0)).round() as usize
+                    })
+                    .collect()
+            }
+            None => vec![1; c],
+        };
+        // The first particles' chunks of the pairs, grouped by the second particle's chunk
+        // (ascending within a group, as the keys ascend in i).
+        let start = &mut self.by_j_start;
+        start.clear();
+        start.resize(c + 1, 0);
+        for k in keys {
+            start[k.j() / PARTICLE_CHUNK + 1] += 1;
+        }
+        for b in 0..c {
+            start[b + 1] += start[b];
+        }
+        let ci = &mut self.by_j_ci;
+        ci.clear();
+        ci.resize(keys.len(), 0);
+        let mut fill = start.clone();
+        for k in keys {
+            let b = k.j() / PARTICLE_CHUNK;
+            ci[fill[b]] = (k.i() / PARTICLE_CHUNK) as u32;
+            fill[b] += 1;
+        }
+        let (start, ci) = (&self.by_j_start, &self.by_j_ci);
+        // Internal pairs chunk `b` adds to a segment that starts at chunk `a` <= b.
+        let gain = |a: usize, b: usize| {
+            let g = &ci[start[b]..start[b + 1]];
+            (g.len() - g.partition_point(|&x| (x as usize) < a)) * weight[b]
+        };
+        let greedy = |t: usize| {
+            let mut bounds = vec![0];
+            let (mut a, mut w) = (0, 0);
+            for b in 0..c {
+                let g = gain(a, b);
+                if b > a && w + g > t {
+                    bounds.push(b);
+                    a = b;
+                    w = gain(a, b);
+                } else {
+                    w += g;
+                }
+            }
+            bounds.push(c);
+            bounds
+        };
+        let (mut lo, mut hi) = (0, keys.len() * weight.iter().max().copied().unwrap_or(1));
+        while lo < hi {
+            let t = lo + (hi - lo) / 2;
+            if greedy(t).len() - 1 <= s {
+                hi = t;
+            } else {
+                lo = t + 1;
+            }
+        }
+        let mut bounds = greedy(lo);
+        while bounds.len() - 1 < s {
+            let q = (0..bounds.len() - 1)
+                .max_by_key(|&q| (bounds[q + 1] - bounds[q], std::cmp::Reverse(q)))
+                .unwrap();
+            if bounds[q + 1] - bounds[q] < 2 {
+                break;
+            }
+            bounds.insert(q + 1, (bounds[q] + bounds[q + 1]) / 2);
+        }
+        bounds
+            .iter()
+            .map(|&b| (b * PARTICLE_CHUNK).min(n))
+            .collect()
+    }
+
+    /// Bounds in `cross` (of length `len`) of the first-phase tasks, whatever segment the
+    /// pairs start in. Without a measurement, `tasks` runs of equal length (the last
+    /// shorter). With `cost`, the busy time per pair of each task of the last split (whose
+    /// runs were cut at the same fractions of the list, see [`Segments::measured_cross_costs`]),
+    /// the runs of equal estimated time: the cost per pair is taken as constant within each
+    /// former run's fraction of the list, and its integral cut into `tasks` equal parts.
+    fn cross_runs(len: usize, tasks: usize, cost: Option<&[(f64, f64)]>) -> Vec<usize> {
+        let tasks = tasks.max(1);
+        let Some(cost) = cost else {
+            let per = len.div_ceil(tasks);
+            return (0..=tasks).map(|t| (t * per).min(len)).collect();
+        };
+        // cost[t] = (fraction of the list the former run t covered, its time per pair).
+        let total: f64 = cost.iter().map(|&(f, c)| f * c).sum();
+        let mut bounds = vec![0];
+        let (mut at, mut acc) = (0.0, 0.0);
+        let mut pieces = cost.iter();
+        let mut piece = pieces.next().copied();
+        for t in 1..tasks {
+            let goal = total * t as f64 / tasks as f64;
+            while let Some((f, c)) = piece {
+                if acc + f * c >= goal || pieces.len() == 0 {
+                    let x = if c > 0.0 { (goal - acc) / c } else { 0.0 };
+                    let frac = (at + x.clamp(0.0, f)).clamp(0.0, 1.0);
+                    bounds.push(((frac * len as f64).round() as usize).clamp(bounds[t - 1], len));
+                    break;
+                }
+                acc += f * c;
+                at += f;
+                piece = pieces.next().copied();
+            }
+        }
+        bounds.push(len);
+        bounds
+    }
+
+    /// Busy time per internal pair of each segment since the last split, when that split had
+    /// `s` segments, every one of them was timed and had internal pairs (else `None`).
+    fn measured_segment_costs(&self, s: usize) -> Option<Vec<f64>> {
+        if self.seg_busy.0.len() != s || self.count() != s || s < 2 {
+            return None;
+        }
+        (0..s)
+            .map(|q| {
+                let own = self.pair_bounds[q + 1] - self.pair_bounds[q];
+                let internal = own - (self.cross_bounds[q + 1] - self.cross_bounds[q]);
+                let ns = self.seg_busy.0[q].load(Ordering::Relaxed);
+                (internal > 0 && ns > 0).then(|| ns as f64 / internal as f64)
+            })
+            .collect()
+    }
+
+    /// (fraction of the cross list, busy time per pair) of each first-phase task since the
+    /// last split, when it had `s` tasks, all timed and non-empty (else `None`).
+    fn measured_cross_costs(&self, s: usize) -> Option<Vec<(f64, f64)>> {
+        let len = self.cross.len();
+        if self.cross_busy.0.len() != s || self.cross_tb.len() != s + 1 || s < 2 || len == 0 {
+            return None;
+        }
+        (0..s)
+            .map(|t| {
+                let m = self.cross_tb[t + 1] - self.cross_tb[t];
+                let ns = self.cross_busy.0[t].load(Ordering::Relaxed);
+                (m > 0 && ns > 0).then(|| (m as f64 / len as f64, ns as f64 / m as f64))
+            })
+            .collect()
     }
 }
 
@@ -491,18 +739,35 @@ impl ForcePass {
         let t1 = counters.enabled.then(std::time::Instant::now);
         let pdt = at.pair_dt;
         match (fr, visc, rel) {
-            (false, false, false) => self.pair_scatter::<false, false, false>(&mut s, law, pdt),
-            (false, true, false) => self.pair_scatter::<false, true, false>(&mut s, law, pdt),
-            (true, false, false) => self.pair_scatter::<true, false, false>(&mut s, law, pdt),
-            (true, true, false) => self.pair_scatter::<true, true, false>(&mut s, law, pdt),
-            (false, false, true) => self.pair_scatter::<false, false, true>(&mut s, law, pdt),
-            (false, true, true) => self.pair_scatter::<false, true, true>(&mut s, law, pdt),
-            (true, false, true) => self.pair_scatter::<true, false, true>(&mut s, law, pdt),
-            (true, true, true) => self.pair_scatter::<true, true, true>(&mut s, law, pdt),
+            (false, false, false) => {
+                self.pair_scatter::<false, false, false>(&mut s, law, pdt, counters)
+            }
+            (false, true, false) => {
+                self.pair_scatter::<false, true, false>(&mut s, law, pdt, counters)
+            }
+            (true, false, false) => {
+                self.pair_scatter::<true, false, false>(&mut s, law, pdt, counters)
+            }
+            (true, true, false) => {
+                self.pair_scatter::<true, true, false>(&mut s, law, pdt, counters)
+            }
+            (false, false, true) => {
+                self.pair_scatter::<false, false, true>(&mut s, law, pdt, counters)
+            }
+            (false, true, true) => {
+                self.pair_scatter::<false, true, true>(&mut s, law, pdt, counters)
+            }
+            (true, false, true) => {
+                self.pair_scatter::<true, false, true>(&mut s, law, pdt, counters)
+            }
+            (true, true, true) => self.pair_scatter::<true, true, true>(&mut s, law, pdt, counters),
         }
         if let Some(t1) = t1 {
             counters.pair_forces.total += t1.elapsed();
             counters.pair_forces.calls += 1;
+        }
+        if let Some(split) = self.segments.fresh.take() {
+            counters.pair_split.add(&split);
         }
         let t2 = counters.enabled.then(std::time::Instant::now);
         let damp = params.local_damping > 0.0;
@@ -624,6 +889,7 @@ impl ForcePass {
         s: &mut PassState<'_>,
         law: &Law,
         pair_dt: f64,
+        counters: &mut Counters,
     ) {
         let n = s.particles.len();
         let n_chunks = n.div_ceil(PARTICLE_CHUNK);
@@ -664,45 +930,61 @@ impl ForcePass {
             return;
         }
 
-        // Phase 1: the cross pairs, per segment of their first particle.
+        // Phase 1: the cross pairs, in equal runs whatever segment they start in (with two
+        // segments every cross pair starts in the first). Their history is copied out and
+        // back, so each run owns what it writes.
+        let t_cross = counters.start();
+        let timed = counters.enabled;
         let seg = &mut self.segments;
+        if FRICTION {
+            seg.cross_shear.clear();
+            seg.cross_shear
+                .extend(seg.cross.iter().map(|&k| pairs.shear[k as usize]));
+        }
         {
-            let shears = split_at_bounds(&mut pairs.shear, &seg.pair_bounds, 1);
-            let outs = split_at_bounds(&mut seg.cross_out, &seg.cross_bounds, 1);
-            let (cross, pair_bounds, cross_bounds) =
-                (&seg.cross, &seg.pair_bounds, &seg.cross_bounds);
-            shears
+            let tb = &seg.cross_tb[..];
+            let tasks = tb.len() - 1;
+            let cross_busy = &seg.cross_busy.0;
+            let outs = split_at_bounds(&mut seg.cross_out, tb, 1);
+            let shears = split_at_bounds(&mut seg.cross_shear, tb, 1);
+            let cross = &seg.cross;
+            let busy = outs
                 .into_par_iter()
-                .zip(outs)
+                .zip(shears)
                 .enumerate()
-                .for_each(move |(q, (shear, out))| {
-                    let kb = pair_bounds[q];
+                .map(move |(t, (out, shear))| {
+                    let t0 = Instant::now();
                     let mut dummy = [0.0; 3];
-                    for (c, o) in cross[cross_bounds[q]..cross_bounds[q + 1]].iter().zip(out) {
+                    for (e, (c, o)) in cross[tb[t]..tb[t + 1]].iter().zip(out).enumerate() {
                         let k = *c as usize;
                         let (i, j) = (keys[k].i(), keys[k].j());
-                        let s = if FRICTION {
-                            &mut shear[k - kb]
-                        } else {
-                            &mut dummy
-                        };
+                        let s = if FRICTION { &mut shear[e] } else { &mut dummy };
                         *o = eval_pair::<Law, FRICTION, VISCOUS, RELEASE>(
                             bodies, &kern, &pair_k[k], release, k, i, j, s,
                         );
                     }
-                });
+                    busy_since(t0, &cross_busy[t])
+                })
+                .reduce(no_busy, join_busy);
+            if timed {
+                counters.cross_tasks.add(tasks, busy.0, busy.1);
+            }
         }
+
+        counters.add_since(t_cross, |c| &mut c.pair_cross);
 
         // Phase 2: the segments, each on its own particles.
         let seg = &self.segments;
         let accs = split_at_bounds(&mut self.acc, &seg.bounds, 1);
         let outs = split_at_bounds(&mut pairs.out, &seg.pair_bounds, 1);
         let shears = split_at_bounds(&mut pairs.shear, &seg.pair_bounds, 1);
-        accs.into_par_iter()
+        let busy = accs
+            .into_par_iter()
             .zip(outs)
             .zip(shears)
             .enumerate()
-            .for_each(move |(q, ((acc, out), shear))| {
+            .map(move |(q, ((acc, out), shear))| {
+                let t0 = Instant::now();
                 let (base, end) = (seg.bounds[q], seg.bounds[q + 1]);
                 let (kb, ke) = (seg.pair_bounds[q], seg.pair_bounds[q + 1]);
                 let b = &bodies[base..end];
@@ -716,7 +998,12 @@ impl ForcePass {
                 // Own pairs in order: runs of internal pairs between the cross pairs.
                 let (c0, c1) = (seg.cross_bounds[q], seg.cross_bounds[q + 1]);
                 let mut k = kb;
-                for (&ck, ct) in seg.cross[c0..c1].iter().zip(&seg.cross_out[c0..c1]) {
+                let cross_shear = &seg.cross_shear;
+                for (c, (&ck, ct)) in seg.cross[c0..c1]
+                    .iter()
+                    .zip(&seg.cross_out[c0..c1])
+                    .enumerate()
+                {
                     let ck = ck as usize;
                     let (a, z) = (k - kb, ck - kb);
                     let s = if FRICTION {
@@ -737,6 +1024,9 @@ impl ForcePass {
                         s,
                     );
                     out[z] = PairForce::default();
+                    if FRICTION {
+                        shear[z] = cross_shear[c0 + c];
+                    }
                     if let Some(ct) = ct {
                         out[z] = record(ct);
                         let i = keys[ck].i();
@@ -762,8 +1052,29 @@ impl ForcePass {
                     &mut out[a..z],
                     s,
                 );
-            });
+                busy_since(t0, &seg.seg_busy.0[q])
+            })
+            .reduce(no_busy, join_busy);
+        if timed {
+            counters.segment_tasks.add(seg.count(), busy.0, busy.1);
+        }
     }
+}
+
+/// One task's busy time since `t0`, added (ns) to the task's `total` since the split, and
+/// returned as (slowest, sum) for [`crate::counters::TaskBusy`].
+fn busy_since(t0: Instant, total: &AtomicU64) -> (Duration, Duration) {
+    let d = t0.elapsed();
+    total.fetch_add(d.as_nanos() as u64, Ordering::Relaxed);
+    (d, d)
+}
+
+fn no_busy() -> (Duration, Duration) {
+    (Duration::ZERO, Duration::ZERO)
+}
+
+fn join_busy(a: (Duration, Duration), b: (Duration, Duration)) -> (Duration, Duration) {
+    (a.0.max(b.0), a.1 + b.1)
 }
 
 /// Contacts of one wall with its candidate particles `cand` (slots) in one chunk whose first
@@ -1044,8 +1355,10 @@ mod tests {
 
     /// 16 × 16 × 20 = 5120 polydisperse frictional, damped spheres (radius 0.975 to 1 mm) on a
     /// jittered cubic lattice of spacing `H`, so that about half the neighbours overlap (by up
-    /// to 30 um), with random velocities and spins; gravity if asked.
-    fn packed_world(walls: Vec<Wall>, gravity: bool) -> World {
+    /// to 30 um), with random velocities and spins; gravity if asked. With `scrambled` the
+    /// spheres take their slots in random order (as fragments do after much crushing), so
+    /// that about half the pairs of a two-way split are cross pairs.
+    fn packed_world(walls: Vec<Wall>, gravity: bool, scrambled: bool) -> World {
         let material = Material {
             friction: 0.5,
             restitution: Some(0.5),
@@ -1068,6 +1381,11 @@ mod tests {
                     p.omega = [0, 1, 2].map(|_| rng.gen_range(-50.0..50.0));
                     ps.push(p);
                 }
+            }
+        }
+        if scrambled {
+            for k in (1..ps.len()).rev() {
+                ps.swap(k, rng.gen_range(0..=k));
             }
         }
         w.add_particles(&ps);
@@ -1093,7 +1411,7 @@ mod tests {
     #[test]
     fn scatter_equals_ordered_sum_of_records() {
         for threads in [1, 4] {
-            let mut w = packed_world(Vec::new(), false);
+            let mut w = packed_world(Vec::new(), false, false);
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
@@ -1133,9 +1451,133 @@ mod tests {
     }
 
     /// With walls (one frictional) and gravity, 1, 3 and 4 threads give bitwise identical
-    /// trajectories over 100 steps.
+    /// trajectories over 100 steps, in spatial slot order and in random slot order.
     #[test]
     fn segments_do_not_change_results() {
+        for scrambled in [false, true] {
+            segments_do_not_change_results_in(scrambled);
+        }
+    }
+
+    /// In random slot order about half the pairs of a two-way split are cross pairs; the
+    /// first phase gives each task an equal run of them, and the split is counted.
+    #[test]
+    fn cross_pairs_of_a_scrambled_packing_are_shared_equally_between_tasks() {
+        let mut w = packed_world(Vec::new(), false, true);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        w.counters = Counters::default();
+        pool.install(|| {
+            w.rebuild_neighbours();
+            w.compute_forces()
+        })
+        .unwrap();
+        let sp = w.counters.pair_split;
+        assert_eq!((sp.splits, sp.tasks), (1, 2), "{sp:?}");
+        assert_eq!(sp.pairs, w.pairs.keys.len() as u64);
+        let cf = sp.cross_fraction().unwrap();
+        assert!((0.4..0.6).contains(&cf), "cross fraction {cf}");
+        // A first split (no time measured yet) gives equal runs; later ones follow the
+        // measured time (`cross_runs_give_each_task_an_equal_share_of_the_measured_time`).
+        let mut seg = Segments::default();
+        seg.plan(&w.pairs.keys, w.particles.len(), 2, 1);
+        let tb = &seg.cross_tb;
+        let (a, b) = (tb[1] - tb[0], tb[2] - tb[1]);
+        assert!(a.abs_diff(b) <= 1, "runs of {a} and {b} cross pairs");
+        // With two segments every cross pair starts in the first.
+        assert_eq!(seg.cross_bounds[1], seg.cross.len());
+    }
+
+    /// Pairs dense in the first half of the slots (8 partners each) and sparse in the second
+    /// (1 each): segments of equal slot counts would leave the first task 8/9 of the internal
+    /// pairs; the balanced split gives it half, to within a chunk's pairs.
+    #[test]
+    fn segments_balance_their_internal_pairs_where_the_pairs_are_unevenly_spread() {
+        let n = 16 * PARTICLE_CHUNK;
+        let mut keys = Vec::new();
+        for i in 0..n - 1 {
+            let partners = if i < n / 2 { 8 } else { 1 };
+            for j in i + 1..(i + 1 + partners).min(n) {
+                keys.push(PairKey::ordered(i, j));
+            }
+        }
+        let mut seg = Segments::default();
+        seg.plan(&keys, n, 2, 1);
+        let sp = seg.fresh.unwrap();
+        let share = sp.busiest_internal as f64 / (sp.pairs - sp.cross) as f64;
+        let chunk_pairs = (8 * PARTICLE_CHUNK) as f64 / (sp.pairs - sp.cross) as f64;
+        assert!(share - 0.5 <= chunk_pairs, "busiest share {share}");
+        assert_eq!(seg.count(), 2);
+        assert!(seg.bounds[1] % PARTICLE_CHUNK == 0 && seg.bounds[1] < n / 2);
+        // Every pair is internal to its segment or listed as a cross pair exactly once.
+        let internal = keys
+            .iter()
+            .filter(|k| (k.i() < seg.bounds[1]) == (k.j() < seg.bounds[1]))
+            .count();
+        assert_eq!(internal + seg.cross.len(), keys.len());
+        // The equal split this replaces.
+        let half = n / 2;
+        let first = keys.iter().filter(|k| k.j() < half).count();
+        let second = keys.iter().filter(|k| k.i() >= half).count();
+        let equal_share = first.max(second) as f64 / (first + second) as f64;
+        assert!(equal_share > 0.85, "equal split share {equal_share}");
+    }
+
+    /// Cross runs cut by measured time: the first half of the list took three times as long
+    /// per pair as the second, so its run ends at a third of the list (3 × 1/3 = 1 × 1/3 +
+    /// 1 × 1/3... of the total 2: each task gets time 1).
+    #[test]
+    fn cross_runs_give_each_task_an_equal_share_of_the_measured_time() {
+        let equal = Segments::cross_runs(1000, 2, None);
+        assert_eq!(equal, vec![0, 500, 1000]);
+        let timed = Segments::cross_runs(1000, 2, Some(&[(0.5, 3.0), (0.5, 1.0)]));
+        assert_eq!(timed, vec![0, 333, 1000]);
+        // Three tasks over a uniform cost give equal runs; a free stretch is crossed.
+        let three = Segments::cross_runs(900, 3, Some(&[(0.5, 2.0), (0.5, 2.0)]));
+        assert_eq!(three, vec![0, 300, 600, 900]);
+        let free = Segments::cross_runs(1000, 2, Some(&[(0.5, 0.0), (0.5, 1.0)]));
+        assert_eq!(free, vec![0, 750, 1000]);
+    }
+
+    /// Segments re-cut with the measured busy time: when the first segment's pairs took
+    /// three times as long each as the second's, the next split gives the first segment
+    /// fewer pairs, so that the estimated times agree to within a chunk's pairs.
+    #[test]
+    fn segments_follow_the_measured_cost_of_their_pairs() {
+        let n = 16 * PARTICLE_CHUNK;
+        let keys: Vec<PairKey> = (0..n - 4)
+            .flat_map(|i| (1..=4).map(move |d| PairKey::ordered(i, i + d)))
+            .collect();
+        let mut seg = Segments::default();
+        seg.plan(&keys, n, 2, 1);
+        let first = seg.bounds[1];
+        assert_eq!(first, n / 2, "uniform pairs, no measurement: equal halves");
+        let internal = |seg: &Segments, q: usize| {
+            let own = seg.pair_bounds[q + 1] - seg.pair_bounds[q];
+            own - (seg.cross_bounds[q + 1] - seg.cross_bounds[q])
+        };
+        // 3 ns per pair in the first segment, 1 in the second.
+        for (q, per) in [(0, 3), (1, 1)] {
+            let ns = (per * internal(&seg, q)) as u64;
+            seg.seg_busy.0[q].store(ns, Ordering::Relaxed);
+        }
+        seg.plan(&keys, n, 2, 2);
+        let cut = seg.bounds[1];
+        assert!(cut < first && cut % PARTICLE_CHUNK == 0, "cut at {cut}");
+        // Estimated time of each side, with the old segments' costs per pair.
+        let cost = |k: &PairKey| if k.j() < first { 3.0 } else { 1.0 };
+        let left: f64 = keys.iter().filter(|k| k.j() < cut).map(cost).sum();
+        let right: f64 = keys.iter().filter(|k| k.i() >= cut).map(cost).sum();
+        let chunk = 3.0 * 4.0 * PARTICLE_CHUNK as f64;
+        assert!((left - right).abs() <= chunk, "left {left} right {right}");
+        // Without a fresh measurement the next split keeps to the pair counts again.
+        seg.plan(&keys, n, 2, 3);
+        assert_eq!(seg.bounds[1], n / 2);
+    }
+
+    fn segments_do_not_change_results_in(scrambled: bool) {
         // Each wall slightly overlaps the outermost spheres: bottom, top, a side plane and a
         // cylinder around the lattice (corner column at 15/sqrt(2) H from the axis).
         let c = 7.5 * H;
@@ -1145,7 +1587,7 @@ mod tests {
             Wall::plane([-0.98e-3, 0.0, 0.0], [1.0, 0.0, 0.0]),
             Wall::cylinder(c, c, c * 2f64.sqrt() + 0.99e-3),
         ];
-        let base = packed_world(walls, true);
+        let base = packed_world(walls, true, scrambled);
         let mut runs = Vec::new();
         for threads in [1, 3, 4] {
             let mut w = base.clone();
