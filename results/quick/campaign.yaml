@@ -1,13 +1,24 @@
 # Quick campaign: the paper's four criteria on the paper's sample (857 grains of 2 mm in a
-# 20 mm cylinder, e0 = 0.75, silica, Weibull m = 3.3, 41.7 MPa at 2 mm), scaled to finish in
-# minutes on a 2-core machine:
+# 20 mm cylinder, e0 = 0.75, silica, Weibull m = 3.3, 41.7 MPa at 2 mm), scaled to go past
+# yield into the normal compression line in minutes on a 2-core machine:
 # - density scaling x1000 (inertia only: the time step grows by sqrt(1000) ~ 32);
-# - 1 MPa stress increments (the paper: 125 kPa) up to 20 MPa (the paper: 50 MPa), with
+# - 1 MPa stress increments (the paper: 125 kPa) up to 25 MPa (the paper: 50 MPa), with
 #   2 % equilibrium tolerances (default 1 %);
 # - 200 separation steps after each breakage (default 2000);
-# - at most 1500 particles (the onset of yielding and crushing for every criterion), and
-#   200 s of wall-clock time per simulation as a guard.
-# Run: dembreak run campaigns/quick.yaml   (results in results/quick/)
+# - a comminution limit of 0.1 mm (breakage.min_diameter, as campaigns/paper-limit.yaml; the
+#   paper has none): without it the Fmax/d^2 and p runs re-break their fines down to
+#   micrometres and the time step, or the inertia scaling below, follows them;
+# - inertia scaling of the fines below 0.25 mm (numerics.fines_inertia_diameter; with the
+#   limit it scales at most 10x, the fragments of 79-250 um), so the time step stays that of
+#   a 0.25 mm grain;
+# - a Verlet skin of one smallest diameter (numerics.skin_factor 1.0: speed only);
+# - at most 7000 particles: the deterministic end of the Fmax/d^2 run (inside its stage to
+#   24 MPa) and of the p run (about 15 MPa), the same on every machine; 600 s of wall-clock
+#   time per simulation is only a guard.
+# The two dearest criteria are listed first, so that a 2-core machine's two workers start
+# with them and the two cheap ones fill in after. Each shortcut's measured error:
+# results/quick/README.md.
+# Run: dembreak run campaigns/quick.yaml   (results in runs/quick/)
 name: quick
 base:
   sample:
@@ -22,14 +33,17 @@ base:
   breakage:
     fmax_strength: 41.7e6
     separation_steps: 200
+    min_diameter: 1.0e-4
   numerics:
     density_scale: 1000
+    fines_inertia_diameter: 2.5e-4
+    skin_factor: 1.0
   stop:
-    max_stress: 20.0e6
-    max_particles: 1500
-    wall_clock_s: 200
+    max_stress: 25.0e6
+    max_particles: 7000
+    wall_clock_s: 600
   output:
     snapshot_interval: 5.0e6
-criteria: [q, p, sigma1, fmax]
+criteria: [fmax, p, sigma1, q]
 seeds: [1]
 weibull_moduli: [3.3]
