@@ -50,7 +50,10 @@ stage cut short, recorded without equilibrium, and a final snapshot taken there:
 and that snapshot are left out of every comparison (the yield and NCL slope, taken from
 `dembreak summary` over the whole run, still include it).
 The reference's own seed-to-seed spread (max |x_seed - mean| / mean over seeds, D absolute)
-is the noise floor: a variant's error well below it is not a real difference.
+is the noise floor: a variant's error well below it is not a real difference. For N it is
+also given as the paired error is made: the mean over pairs of seeds of |N_a - N_b| / N_b at
+the last stage both recorded. Where the references end at different stresses, in or
+between avalanches, the two floors differ.
 
 Because a changed setting decorrelates the trajectory, a paired error also contains the
 seed-to-seed scatter. The systematic part is measured on the means over the seeds:
@@ -199,6 +202,14 @@ def absdiff(a, b):
 
 def fmean(xs):
     return mean_sd(xs)[0]
+
+
+def n_common_error(a, b):
+    """|N_a - N_b| / N_b at the last stage both series recorded (as a paired N error)."""
+    k = min(len(a["n_particles"]), len(b["n_particles"]))
+    if k == 0:
+        return float("nan")
+    return rel(float(a["n_particles"][k - 1]), float(b["n_particles"][k - 1]))
 
 
 def spread(xs, absolute=False):
@@ -477,6 +488,8 @@ def analyse(runs, variants, reference, name, crit, several):
                     else fmean([psd_d_error(r1["psd"], r2["psd"])
                                 for i, r1 in enumerate(refs) for r2 in refs[i + 1:]])),
         "n_error": spread([r["N"] for r in refs]),
+        "n_error_common": fmean([n_common_error(r1["series"], r2["series"])
+                                 for i, r1 in enumerate(refs) for r2 in refs[i + 1:]]),
         "psd_error": fmean([psd_error(r1["psd"], r2["psd"])
                             for i, r1 in enumerate(refs) for r2 in refs[i + 1:]]),
     }
@@ -571,6 +584,9 @@ def analyse(runs, variants, reference, name, crit, several):
         "Seed-to-seed spread of the reference (the noise floor): "
         + ", ".join(f"{name} {fmt(noise[k], kind)}" for k, name, kind in METRICS)
         + " (e: mean pairwise max e difference between seeds).",
+        "",
+        "N at the last stage two seeds of the reference both recorded, mean pairwise "
+        f"difference (the paired N error's own construction): {fmt(noise['n_error_common'])}.",
         "",
     ]
     js = {"seeds": seeds, "noise": noise, "rows": rows}

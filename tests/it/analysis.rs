@@ -806,3 +806,46 @@ fn a_run_stopped_inside_a_stage_reports_the_stress_it_last_carried_in_equilibriu
     assert_eq!(col("sigma_eq_MPa"), "20.00");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The seed-to-seed N floor of `scripts/speed_vs_error.py` (`n_common_error`) is taken as a
+/// paired N error is: at the last stage both series recorded, relative to the second. The
+/// cases are the shapes the paper study's references have: runs of different lengths that end
+/// in or between avalanches (the longer run's last count must be ignored), equal lengths, and
+/// an empty series.
+#[test]
+fn the_n_floor_between_seeds_compares_counts_at_their_last_common_stage() {
+    if !pyenv::available("h5py, numpy, matplotlib") {
+        return;
+    }
+    let code = r#"
+import math, sys
+sys.path.insert(0, sys.argv[1])
+from speed_vs_error import n_common_error
+short = {"n_particles": [857, 900, 1200]}
+long = {"n_particles": [857, 900, 1000, 30000]}
+print(n_common_error(short, long), n_common_error(long, short))
+print(n_common_error(long, long), n_common_error({"n_particles": []}, long))
+"#;
+    let scripts = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts");
+    let out = pyenv::python()
+        .args(["-c", code])
+        .arg(&scripts)
+        .env("MPLBACKEND", "Agg")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .map(|w| w.parse().unwrap())
+        .collect();
+    // Stage 3: 1200 against 1000 (the longer run's 30 000 at stage 4 is not compared).
+    assert!((v[0] - 0.2).abs() < 1e-12, "{v:?}");
+    assert!((v[1] - 200.0 / 1200.0).abs() < 1e-12, "{v:?}");
+    assert_eq!(v[2], 0.0, "{v:?}");
+    assert!(v[3].is_nan(), "{v:?}");
+}
