@@ -126,6 +126,9 @@ pub struct CrushOptions {
     pub settings: Vec<(String, serde_yaml::Value)>,
     /// The checkpoint (default `data/checkpoints/crush.ckpt`).
     pub checkpoint: PathBuf,
+    /// Segments of the pair-force pass whatever `threads` (default `None`: one per thread;
+    /// [`crate::pipeline::World::set_pair_segments`]). Changes the cost, not the results.
+    pub segments: Option<usize>,
 }
 
 impl Default for CrushOptions {
@@ -135,6 +138,7 @@ impl Default for CrushOptions {
             stages: CRUSH_STAGES,
             settings: Vec::new(),
             checkpoint: checkpoint_dir().join("crush.ckpt"),
+            segments: None,
         }
     }
 }
@@ -291,6 +295,7 @@ pub fn run_crush(
         sim.world.set_params(cfg.numerics.integration())?;
         sim.config = cfg;
     }
+    sim.world.set_pair_segments(opts.segments);
     sim.config.stop.max_stress = f64::INFINITY;
     sim.config.stop.max_particles = usize::MAX;
     sim.config.stop.wall_clock_s = None;

@@ -74,6 +74,11 @@ pub struct BenchArgs {
     /// Crushing benchmark: the checkpoint to start from [default: data/checkpoints/crush.ckpt].
     #[arg(long, value_name = "FILE")]
     pub checkpoint: Option<PathBuf>,
+    /// Crushing benchmark: split the pair-force pass into N segments whatever the thread
+    /// count (default: one per thread). The results are the same; with more segments than
+    /// threads the tasks run in turn, which times the two-phase scheme's own cost on one core.
+    #[arg(long, value_name = "N")]
+    pub segments: Option<usize>,
 }
 
 /// What `dembreak bench` does. The flags choose one mode, the first that applies in the order
@@ -182,6 +187,11 @@ impl BenchMode {
         if a.scene.as_deref().map(str::trim) == Some("crush") {
             return Self::crush(a);
         }
+        if let Some(n) = a.segments {
+            return Err(Error::Input(format!(
+                "--segments {n}: applies to the crushing benchmark only (--scene crush)"
+            )));
+        }
         if let Some(key) = &a.memory_child {
             return Ok(Self::MemoryChild {
                 scene: one_scene(key)?,
@@ -231,6 +241,11 @@ impl BenchMode {
             .collect::<Result<Vec<_>, _>>()?;
         let threads = a.threads_list.clone().unwrap_or_else(|| vec![1]);
         check_threads(&threads)?;
+        if a.segments == Some(0) {
+            return Err(Error::Input(
+                "--segments 0: the pair pass needs at least 1 segment".to_string(),
+            ));
+        }
         let runs = threads
             .iter()
             .map(|&t| {
@@ -245,6 +260,7 @@ impl BenchMode {
                 if let Some(c) = &a.checkpoint {
                     o.checkpoint = c.clone();
                 }
+                o.segments = a.segments;
                 o
             })
             .collect();
@@ -486,5 +502,13 @@ mod tests {
         assert!(e.to_string().contains("only crush"), "{e}");
         let e = mode(&["--features", "--scene", "a,b"]).unwrap_err();
         assert!(e.to_string().contains("single scene"), "{e}");
+        let e = mode(&["--scene", "crush", "--segments", "0"]).unwrap_err();
+        assert!(e.to_string().contains("at least 1 segment"), "{e}");
+        let e = mode(&["--scene", "c", "--segments", "2"]).unwrap_err();
+        assert!(e.to_string().contains("--scene crush"), "{e}");
+        assert!(matches!(
+            mode(&["--scene", "crush", "--segments", "2"]),
+            Ok(BenchMode::Crush { runs }) if runs[0].segments == Some(2)
+        ));
     }
 }

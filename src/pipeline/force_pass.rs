@@ -179,6 +179,9 @@ pub(crate) struct ForcePass {
     release_dirty: bool,
     /// Counts neighbour-list builds (keys the parallel split and the pair constants).
     list_version: u64,
+    /// Segments of the pair pass whatever the pool's threads (`None`: one per thread, capped
+    /// by the chunks); set by [`super::World::set_pair_segments`], a benchmark's knob.
+    pub(super) segments_override: Option<usize>,
 }
 
 impl Default for ForcePass {
@@ -196,6 +199,7 @@ impl Default for ForcePass {
             release_pairs: Vec::new(),
             release_dirty: true,
             list_version: 0,
+            segments_override: None,
         }
     }
 }
@@ -893,7 +897,9 @@ impl ForcePass {
     ) {
         let n = s.particles.len();
         let n_chunks = n.div_ceil(PARTICLE_CHUNK);
-        let want = rayon::current_num_threads()
+        let want = self
+            .segments_override
+            .unwrap_or_else(rayon::current_num_threads)
             .min(n_chunks / MIN_CHUNKS_PER_TASK)
             .max(1);
         self.segments
@@ -1575,6 +1581,24 @@ mod tests {
         // Without a fresh measurement the next split keeps to the pair counts again.
         seg.plan(&keys, n, 2, 3);
         assert_eq!(seg.bounds[1], n / 2);
+    }
+
+    /// Two segments forced in a one-thread pool (the benchmark's `--segments 2`) run the
+    /// two-phase scheme one task after the other, with the results of the single loop.
+    #[test]
+    fn forced_segments_on_one_thread_give_the_single_loops_results() {
+        let base = packed_world(Vec::new(), false, true);
+        let mut plain = base.clone();
+        in_pool(&mut plain, 1, 50);
+        assert_eq!(plain.pass.segments.count(), 1);
+        let mut forced = base.clone();
+        forced.set_pair_segments(Some(2));
+        in_pool(&mut forced, 1, 50);
+        assert_eq!(forced.pass.segments.count(), 2);
+        assert!(bits(&plain.particles.position) == bits(&forced.particles.position));
+        assert!(bits(&plain.particles.force) == bits(&forced.particles.force));
+        assert!(bits(&plain.pairs.shear) == bits(&forced.pairs.shear));
+        assert!(plain.pairs.out == forced.pairs.out);
     }
 
     fn segments_do_not_change_results_in(scrambled: bool) {

@@ -362,6 +362,16 @@ impl World {
         r
     }
 
+    /// Splits the pair-force pass into `segments` parallel tasks whatever the pool's thread
+    /// count (`None`, the default: one per thread; either way at most one per
+    /// `MIN_CHUNKS_PER_TASK` chunks of particles). A benchmark's knob: the results do not
+    /// depend on the split, bit for bit, only the cost. More segments than threads run the
+    /// two-phase scheme's tasks one after another, which measures its own cost on one core
+    /// (`dembreak bench --scene crush --segments 2`).
+    pub fn set_pair_segments(&mut self, segments: Option<usize>) {
+        self.pass.segments_override = segments;
+    }
+
     /// Replaces the grain material (e.g. friction restored after sample preparation).
     pub fn set_material(&mut self, material: Material) -> Result<(), InvalidValue> {
         material.validate().map_err(|e| e.in_section("material"))?;
