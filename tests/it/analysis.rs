@@ -814,6 +814,8 @@ fn a_run_stopped_inside_a_stage_reports_the_stress_it_last_carried_in_equilibriu
 /// an empty series.
 #[test]
 fn the_n_floor_between_seeds_compares_counts_at_their_last_common_stage() {
+    // A spawned process inherits the HDF5 files other tests hold open, and their locks.
+    let _g = serial();
     if !pyenv::available("h5py, numpy, matplotlib") {
         return;
     }
