@@ -460,8 +460,7 @@ def analyse(runs, variants, reference, name, crit, several):
                 "d_error": (absdiff(r["D"], ref["D"])
                             if not (r["truncated"] or ref["truncated"])
                             else psd_d_error(ref["psd"], r["psd"])),
-                "n_error": rel(float(r["series"]["n_particles"][k - 1]),
-                               float(ref["series"]["n_particles"][k - 1])) if k > 0 else float("nan"),
+                "n_error": n_common_error(r["series"], ref["series"]),
                 "yield_mpa": (r["yield"] or float("nan")) / 1e6,
                 "final_n": r["N"],
                 "final_stress_mpa": r["final_stress"] / 1e6,
