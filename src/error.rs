@@ -82,13 +82,13 @@ pub enum CheckpointError {
         /// The layout, as a phrase (`layout 3, written by an earlier dembreak (...)`).
         layout: &'static str,
     },
-    /// A layout-5 body that postcard cannot decode (truncated or damaged).
+    /// A layout-6 or layout-5 body that postcard cannot decode (truncated or damaged).
     #[error("{0}")]
     Decode(postcard::Error),
     /// A layout-4 body that bincode cannot decode (truncated or damaged).
     #[error("{0}")]
     DecodeLayout4(bincode::Error),
-    /// Bytes left after a complete layout-5 body.
+    /// Bytes left after a complete layout-6 or layout-5 body.
     #[error("{0} bytes after the end of the checkpoint (not a file written by dembreak)")]
     Trailing(usize),
     /// The state could not be encoded.

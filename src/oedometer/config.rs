@@ -288,6 +288,14 @@ pub struct NumericsConfig {
     /// than of the smallest fragment (gravity and reported masses keep the true masses;
     /// quasi-static loading only, see docs/physics.md). m, > 0; null: off. Default null.
     pub fines_inertia_diameter: Option<f64>,
+    /// Sort the particle slots along space ([`crate::pipeline::World::sort_spatially`]) after
+    /// every breakage round, so that fragments, which take new slots at the end, sit beside
+    /// their neighbours in memory. A speed setting: the physics is unchanged, but each
+    /// particle sums its contact forces in a new order, so a run differs from one without
+    /// the sort at rounding level (and then as chaotically as any two runs do); it stays
+    /// independent of the thread count and bitwise resumable. Default false (docs/benchmark.md,
+    /// "Sorting the slots after breakage").
+    pub sort_after_breakage: bool,
 }
 
 impl Default for NumericsConfig {
@@ -299,6 +307,7 @@ impl Default for NumericsConfig {
             gravity: false,
             skin_factor: 0.1,
             fines_inertia_diameter: None,
+            sort_after_breakage: false,
         }
     }
 }

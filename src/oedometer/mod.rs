@@ -4,8 +4,10 @@
 //! - [`config`]: the scene configuration (YAML schema, defaults, validation);
 //! - [`sample`]: sample preparation;
 //! - [`simulation`]: the stress-controlled loading procedure with breakage;
-//! - [`snapshot`]: the HDF5 records (series rows, snapshots) of a simulation.
+//! - [`snapshot`]: the HDF5 records (series rows, snapshots) of a simulation;
+//! - `checkpoint_layout5`: the checkpoint content of the layouts before 6, still read.
 
+mod checkpoint_layout5;
 pub mod config;
 pub mod sample;
 pub mod simulation;

@@ -10,6 +10,7 @@
 //! holds what the stage has accumulated so far, and a checkpoint taken there (see
 //! [`Simulation::run_stage_with`]) continues the stage bit for bit.
 
+use super::checkpoint_layout5::Checkpoint5;
 use super::config::{CapBasis, ReleaseConfig, ReleaseMode, SceneConfig};
 use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
 use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain};
@@ -190,17 +191,20 @@ pub struct Checkpoint {
     pub stage: Option<StageProgress>,
 }
 
-/// First bytes of a checkpoint file of the current layout (version 5: the layout-4 content,
-/// [`Checkpoint`], encoded with postcard 1 instead of bincode 1, which is no longer
-/// maintained).
+/// First bytes of a checkpoint file of the current layout (version 6: [`Checkpoint`], whose
+/// configuration holds `numerics.sort_after_breakage`, encoded with postcard 1).
 ///
 /// A checkpoint file is the 8-byte magic of its layout, then the encoding of [`Checkpoint`]
-/// and nothing after it. Layout 5 is postcard 1 (varint integers and lengths, f64 as its 8
-/// little-endian bytes: every float comes back bit for bit, NaN payloads included).
-const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT05";
-/// First bytes of layout 4 (the release's `cap_basis` in the configuration): the same
-/// [`Checkpoint`] encoded with bincode 1 (fixed-width little-endian integers), still read so
-/// that runs checkpointed by the binary before layout 5 continue; never written.
+/// and nothing after it. Postcard 1 writes varint integers and lengths, and each f64 as its
+/// 8 little-endian bytes, so every float comes back bit for bit, NaN payloads included.
+const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT06";
+/// First bytes of layout 5: the checkpoint before `numerics.sort_after_breakage`, encoded
+/// with postcard 1 ([`super::checkpoint_layout5`]); still read, so that runs checkpointed by
+/// the binaries before layout 6 continue; never written.
+const CHECKPOINT_MAGIC_V5: &[u8; 8] = b"DBCKPT05";
+/// First bytes of layout 4 (the release's `cap_basis` in the configuration): the content of
+/// layout 5 encoded with bincode 1 (fixed-width little-endian integers), still read; never
+/// written.
 const CHECKPOINT_MAGIC_V4: &[u8; 8] = b"DBCKPT04";
 /// First bytes of layout 3 (stage records with the net and nominal void ratios and the
 /// equilibrium flag, the fines inertia scaling, the paper release mode), no longer read.
@@ -308,7 +312,7 @@ impl Simulation {
     }
 
     /// Writes the checkpoint to `path` atomically (temporary file, fsync, rename): the
-    /// 8-byte header `DBCKPT05`, then the postcard encoding of [`Checkpoint`] (layout 5).
+    /// 8-byte header `DBCKPT06`, then the postcard encoding of [`Checkpoint`] (layout 6).
     pub fn save_checkpoint(&self, path: &std::path::Path) -> Result<(), Error> {
         let bytes =
             postcard::to_extend(&self.checkpoint(), CHECKPOINT_MAGIC.to_vec()).map_err(|e| {
@@ -320,8 +324,9 @@ impl Simulation {
         Ok(crate::io_util::write_atomic(path, &bytes)?)
     }
 
-    /// Reads a checkpoint written by [`Simulation::save_checkpoint`] (layout 5), or by the
-    /// binary before it (layout 4, bincode). A checkpoint of an earlier layout is refused with
+    /// Reads a checkpoint written by [`Simulation::save_checkpoint`] (layout 6), or by the
+    /// binaries before it (layout 5, postcard; layout 4, bincode; both without
+    /// `numerics.sort_after_breakage`, which they continue without). A checkpoint of an earlier layout is refused with
     /// a message that says so: its stages hold the void ratio of another definition, or its
     /// configuration lacks a setting, and a run continued from it would mix the two.
     pub fn load_checkpoint(path: &std::path::Path) -> Result<Self, Error> {
@@ -496,6 +501,9 @@ impl Simulation {
             releases.extend(self.inherited_releases(broken, &new));
         }
         self.world.modify_particles(Some(&keep), &new);
+        if self.config.numerics.sort_after_breakage {
+            self.world.sort_spatially();
+        }
         self.world.release.extend(releases);
         self.n_broken += broken.len() as u64;
     }
@@ -760,7 +768,7 @@ impl Simulation {
     }
 }
 
-/// The [`Checkpoint`] in the bytes of a checkpoint file of layout 5 or 4; the error says
+/// The [`Checkpoint`] in the bytes of a checkpoint file of layout 6, 5 or 4; the error says
 /// which layout an older file has, or why its body cannot be decoded.
 fn decode_checkpoint(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
     if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC.as_slice()) {
@@ -771,8 +779,18 @@ fn decode_checkpoint(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
         }
         return Ok(c);
     }
+    if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V5.as_slice()) {
+        let (c, rest) =
+            postcard::take_from_bytes::<Checkpoint5>(body).map_err(CheckpointError::Decode)?;
+        if !rest.is_empty() {
+            return Err(CheckpointError::Trailing(rest.len()));
+        }
+        return Ok(c.into());
+    }
     if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V4.as_slice()) {
-        return bincode::deserialize(body).map_err(CheckpointError::DecodeLayout4);
+        return bincode::deserialize::<Checkpoint5>(body)
+            .map(Checkpoint::from)
+            .map_err(CheckpointError::DecodeLayout4);
     }
     let layout = if bytes.starts_with(CHECKPOINT_MAGIC_V3) {
         "layout 3, written by an earlier dembreak (before `breakage.release.cap_basis`)"
@@ -831,13 +849,15 @@ mod tests {
         std::fs::remove_dir_all(&dir).ok();
     }
 
-    /// A layout-4 file (bincode, written by the binary before layout 5) is read:
+    /// A layout-4 file (bincode, written by the binaries before layout 5) is read:
     /// `data/checkpoints/crush.ckpt` is kept in layout 4 for this test (and for `dembreak bench
-    /// --scene crush`, whose fingerprint it fixes). Its content through layout 5 and back
-    /// encodes to the file's own bytes, and a simulation saved in layout 5 reads back to the
-    /// same state, bit for bit.
+    /// --scene crush`, whose fingerprint it fixes). Its content, re-encoded through the mirror
+    /// of layouts 4 and 5, gives the file's own bytes (so the mirror is the old layout field
+    /// for field); the same content in layout 5 reads to the same checkpoint, with
+    /// `sort_after_breakage` off; and a simulation saved in layout 6 reads back to the same
+    /// state, bit for bit.
     #[test]
-    fn a_layout_4_checkpoint_is_read_and_a_layout_5_round_trip_is_exact() {
+    fn layout_4_and_5_checkpoints_are_read_and_a_layout_6_round_trip_is_exact() {
         let file =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/checkpoints/crush.ckpt");
         let bytes = std::fs::read(&file).unwrap();
@@ -847,17 +867,29 @@ mod tests {
             "crush.ckpt is no longer layout 4"
         );
         let c4 = decode_checkpoint(&bytes).unwrap();
-        let mut v5 = CHECKPOINT_MAGIC.to_vec();
-        v5.extend(postcard::to_stdvec(&c4).unwrap());
-        let c5 = decode_checkpoint(&v5).unwrap();
+        assert!(!c4.config.numerics.sort_after_breakage);
+        let mirror = super::super::checkpoint_layout5::to_layout5(&c4).unwrap();
         assert!(
-            bincode::serialize(&c5).unwrap() == bytes[8..],
-            "layout 5 round trip not exact"
+            bincode::serialize(&mirror).unwrap() == bytes[8..],
+            "the layout-5 mirror does not re-encode the layout-4 file"
         );
-        assert!(postcard::to_stdvec(&c5).unwrap() == v5[8..]);
-        // Through the files: layout 4 read, saved in layout 5, read again.
+        let mut v5 = CHECKPOINT_MAGIC_V5.to_vec();
+        v5.extend(postcard::to_stdvec(&mirror).unwrap());
+        let c5 = decode_checkpoint(&v5).unwrap();
+        assert!(c5 == c4, "layout 5 does not read to the layout-4 content");
+        let mut v6 = CHECKPOINT_MAGIC.to_vec();
+        v6.extend(postcard::to_stdvec(&c4).unwrap());
+        assert!(decode_checkpoint(&v6).unwrap() == c4);
+        // Layout 6 holds the new setting; layout 5 cannot.
+        let mut on = c4.clone();
+        on.config.numerics.sort_after_breakage = true;
+        assert!(super::super::checkpoint_layout5::to_layout5(&on).is_none());
+        let mut v6 = CHECKPOINT_MAGIC.to_vec();
+        v6.extend(postcard::to_stdvec(&on).unwrap());
+        assert!(decode_checkpoint(&v6).unwrap() == on);
+        // Through the files: layout 4 read, saved in layout 6, read again.
         let sim = Simulation::load_checkpoint(&file).unwrap();
-        let dir = std::env::temp_dir().join(format!("dembreak-ckpt5-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("dembreak-ckpt6-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("b.ckpt");
         sim.save_checkpoint(&path).unwrap();
@@ -866,12 +898,14 @@ mod tests {
         let enc = |s: &Simulation| postcard::to_stdvec(&s.checkpoint()).unwrap();
         assert!(
             enc(&back) == enc(&sim),
-            "layout 5 file round trip not exact"
+            "layout 6 file round trip not exact"
         );
-        // Trailing bytes after a layout-5 body are refused.
-        v5.push(0);
-        let e = decode_checkpoint(&v5).unwrap_err().to_string();
-        assert!(e.contains("after the end"), "{e}");
+        // Trailing bytes after a layout-6 or layout-5 body are refused.
+        for mut body in [v6, v5] {
+            body.push(0);
+            let e = decode_checkpoint(&body).unwrap_err().to_string();
+            assert!(e.contains("after the end"), "{e}");
+        }
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -141,8 +141,15 @@ fn run_series(sim: &mut Simulation, stages: usize) -> Vec<(u64, u64, u64, u64)> 
 
 #[test]
 fn resumed_run_equals_uninterrupted_run_bitwise() {
+    for sort in [false, true] {
+        resumed_run_equals_uninterrupted_run_bitwise_with(sort);
+    }
+}
+
+fn resumed_run_equals_uninterrupted_run_bitwise_with(sort: bool) {
     let mut c = small(0.5e6, 10e6);
     c.breakage.fmax_strength = 6e6;
+    c.numerics.sort_after_breakage = sort;
     let mut a = Simulation::new(c).unwrap();
     run_series(&mut a, 2);
     let dir = crate::common::scratch("oedometer", "resume");
@@ -179,11 +186,19 @@ fn record_bits(r: &dembreak::oedometer::StageRecord) -> Vec<u64> {
 
 #[test]
 fn a_stage_resumed_between_its_breakage_rounds_equals_the_uninterrupted_stage() {
+    for sort in [false, true] {
+        a_stage_resumed_between_its_breakage_rounds_equals_the_uninterrupted_stage_with(sort);
+    }
+}
+
+fn a_stage_resumed_between_its_breakage_rounds_equals_the_uninterrupted_stage_with(sort: bool) {
     // Weak grains and 1 MPa stages: some stage has several rounds of breakage; a checkpoint
     // is saved at its first round boundary, and the stage finished from it must equal the
-    // stage that ran on.
+    // stage that ran on (also when the slots are sorted after each round, before the
+    // checkpoint).
     let mut c = small(1.0e6, 10e6);
     c.breakage.fmax_strength = 5e6;
+    c.numerics.sort_after_breakage = sort;
     let mut a = Simulation::new(c).unwrap();
     let dir = crate::common::scratch("oedometer", "midstage");
     let ck = dir.join("sim.ckpt");
@@ -258,8 +273,15 @@ fn a_stage_resumed_between_its_breakage_rounds_equals_the_uninterrupted_stage() 
 
 #[test]
 fn thread_count_does_not_change_a_breakage_run() {
+    for sort in [false, true] {
+        thread_count_does_not_change_a_breakage_run_with(sort);
+    }
+}
+
+fn thread_count_does_not_change_a_breakage_run_with(sort: bool) {
     let mut c = small(0.5e6, 1.5e6);
     c.breakage.fmax_strength = 6e6;
+    c.numerics.sort_after_breakage = sort;
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -275,6 +297,80 @@ fn thread_count_does_not_change_a_breakage_run() {
     let two = run(2);
     assert_eq!(one.0, two.0);
     assert_eq!(one.1, two.1);
+}
+
+/// The positions of `sim`'s particles by id.
+fn positions_by_id(sim: &Simulation) -> std::collections::BTreeMap<u64, [f64; 3]> {
+    let p = &sim.world.particles;
+    p.id.iter()
+        .copied()
+        .zip(p.position.iter().copied())
+        .collect()
+}
+
+/// `numerics.sort_after_breakage`: until the first breakage the run is the run without it,
+/// bit for bit; after the first round of that stage the same particles sit at the same
+/// places to within rounding (1e-12 m against grains of 1 mm after the separation phase,
+/// where 4e-17 m was seen: the forces are summed in another order, nothing else changes),
+/// but in other slots: in spatial order, where the run without the sort has its fragments
+/// at the end.
+#[test]
+fn sorting_after_breakage_moves_slots_into_spatial_order_and_changes_results_only_by_rounding() {
+    let mut c = small(0.5e6, 10e6);
+    c.breakage.fmax_strength = 6e6;
+    let mut plain = Simulation::new(c.clone()).unwrap();
+    c.numerics.sort_after_breakage = true;
+    let mut sorted = Simulation::new(c).unwrap();
+    let first_round = |s: &mut Simulation| {
+        let mut at = None;
+        for _ in 0..20 {
+            let rec = s
+                .run_stage_with(&mut |s: &Simulation| {
+                    if at.is_none() {
+                        at = Some(s.clone());
+                    }
+                })
+                .expect("no failure")
+                .clone();
+            if let Some(a) = at {
+                return (a, rec);
+            }
+            assert_eq!(
+                rec.stage_broken, 0,
+                "a stage broke grains in one round only"
+            );
+        }
+        panic!("no stage with two breakage rounds");
+    };
+    let (pa, rec_a) = first_round(&mut plain);
+    let (sa, rec_b) = first_round(&mut sorted);
+    // The stages before the first breakage are the same, bit for bit.
+    let n = plain.series.len() - 1;
+    assert_eq!(n, sorted.series.len() - 1);
+    for (a, b) in plain.series[..n].iter().zip(&sorted.series[..n]) {
+        assert_eq!(record_bits(a), record_bits(b));
+    }
+    assert_eq!(rec_a.target, rec_b.target);
+    // After the first round: the same particles, at the same places to within rounding.
+    assert_eq!(pa.n_broken, sa.n_broken);
+    let (xa, xb) = (positions_by_id(&pa), positions_by_id(&sa));
+    assert!(xa.keys().eq(xb.keys()), "not the same particles");
+    let worst = xa
+        .values()
+        .zip(xb.values())
+        .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-12, "positions differ by {worst} m");
+    assert!(pa.world.particles.id != sa.world.particles.id, "same slots");
+    // The sorted run's slots are in spatial order (sorting again changes nothing); the
+    // plain run's are not.
+    let in_order = |s: &Simulation| {
+        let mut w = s.world.clone();
+        w.sort_spatially();
+        w.particles.id == s.world.particles.id
+    };
+    assert!(in_order(&sa), "sorted run not in spatial order");
+    assert!(!in_order(&pa), "plain run already in spatial order");
 }
 
 #[test]

@@ -1,0 +1,140 @@
+//! The checkpoint content of layouts 4 and 5, read so that runs checkpointed by the binaries
+//! before layout 6 continue.
+//!
+//! Layouts 4 (bincode 1) and 5 (postcard 1) encode the same content: the [`Checkpoint`] of
+//! their time, whose configuration had no `numerics.sort_after_breakage`. Both formats are
+//! positional (a struct is its fields in declaration order, without names), so the content
+//! is read through mirrors of the types that changed, field for field in the old order, and
+//! converted with the new field at its default (off: those runs never sorted after
+//! breakage, and continue so). Invariant: a mirror re-encoded gives the bytes it was read
+//! from (tested on `data/checkpoints/crush.ckpt`, layout 4).
+
+use super::config::{
+    BreakageConfig, LoadingConfig, NumericsConfig, OutputConfig, SampleConfig, SceneConfig,
+    StopConfig, WallsConfig,
+};
+use super::sample::PrepReport;
+use super::simulation::{Checkpoint, StageProgress, StageRecord, StopReason};
+use crate::dynamics::Material;
+use crate::pipeline::WorldState;
+use serde::{Deserialize, Serialize};
+
+/// [`NumericsConfig`] of layouts 4 and 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(super) struct Numerics5 {
+    dt_safety: f64,
+    density_scale: f64,
+    local_damping: f64,
+    gravity: bool,
+    skin_factor: f64,
+    fines_inertia_diameter: Option<f64>,
+}
+
+/// [`SceneConfig`] of layouts 4 and 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(super) struct Scene5 {
+    seed: u64,
+    sample: SampleConfig,
+    material: Material,
+    walls: WallsConfig,
+    loading: LoadingConfig,
+    breakage: BreakageConfig,
+    numerics: Numerics5,
+    stop: StopConfig,
+    output: OutputConfig,
+}
+
+/// [`Checkpoint`] of layouts 4 and 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(super) struct Checkpoint5 {
+    config: Scene5,
+    world: WorldState,
+    target: f64,
+    n_broken: u64,
+    work: f64,
+    h0: f64,
+    series: Vec<StageRecord>,
+    stop: Option<StopReason>,
+    wall_s: f64,
+    prep: PrepReport,
+    stage: Option<StageProgress>,
+}
+
+impl From<Checkpoint5> for Checkpoint {
+    fn from(c: Checkpoint5) -> Self {
+        let s = c.config;
+        let n = s.numerics;
+        Checkpoint {
+            config: SceneConfig {
+                seed: s.seed,
+                sample: s.sample,
+                material: s.material,
+                walls: s.walls,
+                loading: s.loading,
+                breakage: s.breakage,
+                numerics: NumericsConfig {
+                    dt_safety: n.dt_safety,
+                    density_scale: n.density_scale,
+                    local_damping: n.local_damping,
+                    gravity: n.gravity,
+                    skin_factor: n.skin_factor,
+                    fines_inertia_diameter: n.fines_inertia_diameter,
+                    sort_after_breakage: false,
+                },
+                stop: s.stop,
+                output: s.output,
+            },
+            world: c.world,
+            target: c.target,
+            n_broken: c.n_broken,
+            work: c.work,
+            h0: c.h0,
+            series: c.series,
+            stop: c.stop,
+            wall_s: c.wall_s,
+            prep: c.prep,
+            stage: c.stage,
+        }
+    }
+}
+
+/// The layout-5 content of a current checkpoint whose configuration has the new setting off
+/// (for the tests of the older layouts; `None` when it is on, which layout 5 cannot hold).
+#[cfg(test)]
+pub(super) fn to_layout5(c: &Checkpoint) -> Option<Checkpoint5> {
+    let s = c.config.clone();
+    let n = s.numerics;
+    if n.sort_after_breakage {
+        return None;
+    }
+    Some(Checkpoint5 {
+        config: Scene5 {
+            seed: s.seed,
+            sample: s.sample,
+            material: s.material,
+            walls: s.walls,
+            loading: s.loading,
+            breakage: s.breakage,
+            numerics: Numerics5 {
+                dt_safety: n.dt_safety,
+                density_scale: n.density_scale,
+                local_damping: n.local_damping,
+                gravity: n.gravity,
+                skin_factor: n.skin_factor,
+                fines_inertia_diameter: n.fines_inertia_diameter,
+            },
+            stop: s.stop,
+            output: s.output,
+        },
+        world: c.world.clone(),
+        target: c.target,
+        n_broken: c.n_broken,
+        work: c.work,
+        h0: c.h0,
+        series: c.series.clone(),
+        stop: c.stop.clone(),
+        wall_s: c.wall_s,
+        prep: c.prep.clone(),
+        stage: c.stage.clone(),
+    })
+}
