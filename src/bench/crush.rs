@@ -289,8 +289,14 @@ pub fn run_crush(
 ) -> Result<CrushResult, Error> {
     let mut sim = Simulation::load_checkpoint(&opts.checkpoint)?;
     if !opts.settings.is_empty() {
-        let cfg =
-            apply_settings(&sim.config, &opts.settings).map_err(|e| Error::input(e.to_string()))?;
+        // One at a time, so that a value of the wrong type is reported with its key.
+        let mut cfg = sim.config.clone();
+        for (k, v) in &opts.settings {
+            cfg = apply_settings(&cfg, &[(k.clone(), v.clone())]).map_err(|e| {
+                let shown = serde_yaml::to_string(v).unwrap_or_default();
+                Error::input(format!("--set {k}={}: {e}", shown.trim()))
+            })?;
+        }
         cfg.validate()?;
         sim.world.set_params(cfg.numerics.integration())?;
         sim.config = cfg;

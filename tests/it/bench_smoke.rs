@@ -408,4 +408,22 @@ fn the_crushing_benchmark_starts_from_its_shipped_checkpoint_and_accounts_for_it
     );
     assert!(bench::parse_setting("sample.n_particles=10").is_err());
     assert!(bench::parse_setting("numerics.dt_safety").is_err());
+    // A value of the wrong type names its key and value, whichever setting it is.
+    let bad = bench::run_crush(
+        &bench::CrushOptions {
+            settings: vec![
+                bench::parse_setting("numerics.skin_factor=1.0").unwrap(),
+                bench::parse_setting("numerics.sort_after_breakage=maybe").unwrap(),
+            ],
+            stages: 0,
+            ..opts.clone()
+        },
+        |_| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        bad.contains("--set numerics.sort_after_breakage=maybe") && bad.contains("boolean"),
+        "{bad}"
+    );
 }
