@@ -4,6 +4,7 @@
 # round ("sort") and without ("ref"). The sort changes only the order in which each particle sums
 # its contact forces, so each pair of runs differs like two realisations; the question is
 # whether their differences stay within those between seeds.
+# campaigns/sort-after-breakage-q.yaml is the same for q alone, with ten seeds.
 # Run:  dembreak run campaigns/sort-after-breakage.yaml --out DIR
 #       dembreak summary DIR --json > DIR/summary.json
 #       scripts/python scripts/speed_vs_error.py DIR --out results/sort-after-breakage

@@ -290,11 +290,13 @@ pub struct NumericsConfig {
     pub fines_inertia_diameter: Option<f64>,
     /// Sort the particle slots along space ([`crate::pipeline::World::sort_spatially`]) after
     /// every breakage round, so that fragments, which take new slots at the end, sit beside
-    /// their neighbours in memory. A speed setting: the physics is unchanged, but each
-    /// particle sums its contact forces in a new order, so a run differs from one without
-    /// the sort at rounding level (and then as chaotically as any two runs do); it stays
-    /// independent of the thread count and bitwise resumable. Default false (docs/benchmark.md,
-    /// "Sorting the slots after breakage").
+    /// their neighbours in memory. A speed setting: the physics is unchanged, but what
+    /// follows the slot order changes: each particle sums its contact forces in another
+    /// order (rounding), and the grains that break in one round give their fragments ids,
+    /// hence strength draws, in another order. So a run with it is another realisation of
+    /// the same model, as another seed is; it stays independent of the thread count and
+    /// bitwise resumable. Default false (docs/benchmark.md, "Sorting the slots after
+    /// breakage"; measured against the seed spread in results/sort-after-breakage/).
     pub sort_after_breakage: bool,
 }
 

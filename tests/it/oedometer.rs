@@ -311,11 +311,12 @@ fn positions_by_id(sim: &Simulation) -> std::collections::BTreeMap<u64, [f64; 3]
 /// `numerics.sort_after_breakage`: until the first breakage the run is the run without it,
 /// bit for bit; after the first round of that stage the same particles sit at the same
 /// places to within rounding (1e-12 m against grains of 1 mm after the separation phase,
-/// where 4e-17 m was seen: the forces are summed in another order, nothing else changes),
-/// but in other slots: in spatial order, where the run without the sort has its fragments
-/// at the end.
+/// where 4e-17 m was seen: the forces are summed in another order; the fragments' ids,
+/// which follow the slot order of the grains that break, can differ only from the second
+/// round on), but in other slots: in spatial order, where the run without the sort has its
+/// fragments at the end.
 #[test]
-fn sorting_after_breakage_moves_slots_into_spatial_order_and_changes_results_only_by_rounding() {
+fn sorting_after_breakage_orders_the_slots_and_changes_the_first_round_only_by_rounding() {
     let mut c = small(0.5e6, 10e6);
     c.breakage.fmax_strength = 6e6;
     let mut plain = Simulation::new(c.clone()).unwrap();
