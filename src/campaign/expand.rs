@@ -8,6 +8,7 @@
 //! Numbers are written shortest: integers as integers, 1e-3 <= |x| < 1e6 in decimal, others
 //! in exponent form (`1e-9`, `2.5e7`).
 
+use super::hashed_scene::HashedScene;
 use super::spec::{is_plain_name, CampaignSpec, SpecError};
 use crate::breakage::Criterion;
 use crate::oedometer::SceneConfig;
@@ -255,18 +256,20 @@ impl Campaign {
 
     /// The canonical text of the resolved campaign: JSON of the name and of every simulation
     /// (name and full resolved scene), in expansion order.
+    /// Settings added since campaign folders were first written appear only where they
+    /// differ from the value every scene had before them ([`super::hashed_scene`]).
     pub fn canonical_text(&self) -> String {
         #[derive(Serialize)]
         struct Canon<'a> {
             name: &'a str,
-            simulations: Vec<(&'a str, &'a SceneConfig)>,
+            simulations: Vec<(&'a str, HashedScene<'a>)>,
         }
         let c = Canon {
             name: &self.name,
             simulations: self
                 .simulations
                 .iter()
-                .map(|s| (s.name.as_str(), &s.scene))
+                .map(|s| (s.name.as_str(), HashedScene::of(&s.scene)))
                 .collect(),
         };
         serde_json::to_string(&c).expect("a scene serialises")

@@ -3,6 +3,8 @@
 //!
 //! - [`spec`]: the campaign file schema and strict parsing (errors name file and key path);
 //! - [`expand`]: expansion into simulations (criteria x moduli x seeds x sweeps), names, hash;
+//! - `hashed_scene`: the resolved scene as the hash reads it (settings added later left out
+//!   at their old values, so older folders keep their hash);
 //! - [`runner`]: the output folder, manifest, worker pools, one simulation's files, resume;
 //! - [`status`]: the state of each simulation of a folder;
 //! - [`progress`]: progress bars or plain log lines;
@@ -12,6 +14,7 @@
 //! in `docs/campaign.md`.
 
 pub mod expand;
+mod hashed_scene;
 pub mod progress;
 pub mod runner;
 pub mod slurm;

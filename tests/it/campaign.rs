@@ -167,6 +167,42 @@ fn expansion_gives_uniquely_named_simulations_with_their_parameters() {
     assert_ne!(c4.hash(), c.hash());
 }
 
+/// A setting added later does not change the hash of a campaign that leaves it at the value
+/// every scene had before it, so a folder written by the earlier binary still resumes: the
+/// hash below was printed by `dembreak validate` with the binary of 93cee9a, the last commit
+/// before `numerics.sort_after_breakage`. Set to the other value, the setting changes the hash.
+#[test]
+fn a_setting_added_later_leaves_the_hash_of_a_campaign_without_it_unchanged() {
+    let file = Path::new("hash-stability.yaml");
+    let text = "name: hash-stability
+base:
+  sample:
+    n_particles: 200
+  numerics:
+    density_scale: 100
+    fines_inertia_diameter: 2.5e-4
+  stop:
+    max_stress: 5.0e6
+criteria: [q, p]
+seeds: [1, 2]
+weibull_moduli: [3.3]
+";
+    let hash = |t: &str| {
+        Campaign::from_spec(file, &CampaignSpec::parse(file, t).unwrap())
+            .unwrap()
+            .hash()
+    };
+    assert_eq!(hash(text), "fnv1a64:e33eb1093903e9c0");
+    let off = text.replace(
+        "    density_scale: 100\n",
+        "    density_scale: 100\n    sort_after_breakage: false\n",
+    );
+    assert_ne!(off, text);
+    assert_eq!(hash(&off), "fnv1a64:e33eb1093903e9c0");
+    let on = off.replace("sort_after_breakage: false", "sort_after_breakage: true");
+    assert_ne!(hash(&on), "fnv1a64:e33eb1093903e9c0");
+}
+
 #[test]
 fn bad_campaigns_are_rejected_before_anything_is_written() {
     let _g = serial();

@@ -1,0 +1,98 @@
+//! The resolved scene as the campaign hash reads it ([`super::Campaign::hash`]).
+//!
+//! The hash is of the JSON of every resolved scene, so a new setting would change the hash of
+//! every campaign, and a folder written by an earlier dembreak would be refused as "a
+//! different campaign" although nothing in it differs. So a setting added after campaign
+//! folders were first written enters the JSON only when it differs from the value every
+//! scene had before it existed. Invariant: a campaign whose added settings all hold those
+//! values hashes as it did before they were added (tested with a campaign's hash written by
+//! the binary before `numerics.sort_after_breakage`).
+//!
+//! The views below serialise the fields of [`SceneConfig`] and [`NumericsConfig`] in their
+//! declaration order; each is built by destructuring, so a new field does not compile until
+//! it is placed here (in the JSON as is, or left out at its old value as the added ones are).
+
+use crate::dynamics::Material;
+use crate::oedometer::config::{
+    BreakageConfig, LoadingConfig, NumericsConfig, OutputConfig, SampleConfig, StopConfig,
+    WallsConfig,
+};
+use crate::oedometer::SceneConfig;
+use serde::Serialize;
+
+/// [`SceneConfig`] for the hash.
+#[derive(Serialize)]
+pub(super) struct HashedScene<'a> {
+    seed: u64,
+    sample: &'a SampleConfig,
+    material: &'a Material,
+    walls: &'a WallsConfig,
+    loading: &'a LoadingConfig,
+    breakage: &'a BreakageConfig,
+    numerics: HashedNumerics<'a>,
+    stop: &'a StopConfig,
+    output: &'a OutputConfig,
+}
+
+/// [`NumericsConfig`] for the hash.
+#[derive(Serialize)]
+struct HashedNumerics<'a> {
+    dt_safety: f64,
+    density_scale: f64,
+    local_damping: f64,
+    gravity: bool,
+    skin_factor: f64,
+    fines_inertia_diameter: &'a Option<f64>,
+    /// Added 2026-12-21; before it, no run sorted after breakage.
+    #[serde(skip_serializing_if = "is_false")]
+    sort_after_breakage: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+impl<'a> HashedScene<'a> {
+    /// The view of `scene`.
+    pub(super) fn of(scene: &'a SceneConfig) -> Self {
+        let SceneConfig {
+            seed,
+            sample,
+            material,
+            walls,
+            loading,
+            breakage,
+            numerics,
+            stop,
+            output,
+        } = scene;
+        let NumericsConfig {
+            dt_safety,
+            density_scale,
+            local_damping,
+            gravity,
+            skin_factor,
+            fines_inertia_diameter,
+            sort_after_breakage,
+        } = numerics;
+        Self {
+            seed: *seed,
+            sample,
+            material,
+            walls,
+            loading,
+            breakage,
+            numerics: HashedNumerics {
+                dt_safety: *dt_safety,
+                density_scale: *density_scale,
+                local_damping: *local_damping,
+                gravity: *gravity,
+                skin_factor: *skin_factor,
+                fines_inertia_diameter,
+                sort_after_breakage: *sort_after_breakage,
+            },
+            stop,
+            output,
+        }
+    }
+}
