@@ -875,7 +875,9 @@ pub fn check_extension(old: &Campaign, new: &Campaign) -> Result<(), Error> {
 /// Checks the output folder against the campaign before anything is written: a folder of a
 /// different campaign (manifest hash mismatch) is refused unless `restart`, or, with
 /// `extend`, unless the folder's campaign (its `campaign.yaml`) differs from `c` only in stop
-/// limits ([`check_extension`]). Returns the manifest found, if any.
+/// limits ([`check_extension`]). A folder whose own `campaign.yaml` this binary resolves to
+/// another hash than its manifest's (written by a dembreak whose defaults differ) is refused
+/// with that reason, with or without `extend`. Returns the manifest found, if any.
 pub fn check_folder(
     c: &Campaign,
     out: &Path,
@@ -890,6 +892,25 @@ pub fn check_folder(
             "{e}: unreadable manifest; use --restart to discard the folder's results"
         ))
     })?;
+    if old.hash != c.hash() && !restart {
+        // The folder's own campaign file, resolved by this binary, to another hash than the
+        // one the writing binary recorded: the two resolve the same file to other scenes.
+        if let Ok((stored, _)) = Campaign::load(&out.join(CAMPAIGN_COPY)) {
+            if stored.hash() != old.hash {
+                return Err(Error::input(format!(
+                    "{}: written by a dembreak that resolves the folder's {CAMPAIGN_COPY} to \
+                     other scenes than this one does (hash {} there, {} here): a default or a \
+                     setting changed between the two binaries, so the folder's results and new \
+                     ones would not be of one model. Finish it with the binary that wrote it, \
+                     or use --restart to discard its results, or --out to choose another \
+                     folder",
+                    out.display(),
+                    old.hash,
+                    stored.hash()
+                )));
+            }
+        }
+    }
     if old.hash != c.hash() && extend && !restart {
         let (stored, _) = Campaign::load(&out.join(CAMPAIGN_COPY))
             .map_err(|e| Error::input(format!("--extend: the folder's campaign: {e}")))?;

@@ -976,3 +976,48 @@ fn an_extended_campaign_continues_under_its_new_stop_limits() {
     assert_eq!(std::fs::read(dir.join("done").join(name)).unwrap(), before);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A folder written by a dembreak that resolves the same campaign file to other scenes (its
+/// manifest's hash is not what this binary makes of the folder's own campaign.yaml) is
+/// refused with that reason, also under --extend; --restart takes it.
+#[test]
+fn a_folder_whose_campaign_another_binary_resolved_differently_is_refused_with_that_reason() {
+    use dembreak::campaign::runner::check_folder;
+    use dembreak::campaign::{Manifest, CAMPAIGN_COPY, MANIFEST};
+    let dir = crate::common::scratch("campaign", "other-binary");
+    let text = "name: other-binary
+base:
+  sample:
+    n_particles: 100
+criteria: [q]
+seeds: [1]
+weibull_moduli: [3.3]
+";
+    let file = dir.join("c.yaml");
+    std::fs::write(&file, text).unwrap();
+    let c = Campaign::load(&file).unwrap().0;
+    std::fs::write(dir.join(CAMPAIGN_COPY), text).unwrap();
+    let mut m = Manifest::of(&c);
+    m.hash = "fnv1a64:0123456789abcdef".into();
+    std::fs::write(dir.join(MANIFEST), serde_json::to_string(&m).unwrap()).unwrap();
+    for extend in [false, true] {
+        let e = check_folder(&c, &dir, false, extend)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("resolves the folder's campaign.yaml to other scenes")
+                && e.contains("fnv1a64:0123456789abcdef")
+                && e.contains(&c.hash()),
+            "{e}"
+        );
+    }
+    assert!(check_folder(&c, &dir, true, false).is_ok());
+    // The manifest this binary writes is accepted.
+    std::fs::write(
+        dir.join(MANIFEST),
+        serde_json::to_string(&Manifest::of(&c)).unwrap(),
+    )
+    .unwrap();
+    assert!(check_folder(&c, &dir, false, false).is_ok());
+    std::fs::remove_dir_all(&dir).ok();
+}
