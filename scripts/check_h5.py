@@ -105,6 +105,32 @@ SNAPSHOT = {
 }
 
 
+# /breakage: one row per broken grain (docs/hdf5-layout.md); name -> (kind, cols, units).
+BREAKAGE = {
+    "stage": ("uint", None, "1"),
+    "round": ("uint", None, "1"),
+    "step": ("uint", None, "1"),
+    "time": ("float", None, "s"),
+    "id": ("uint", None, "1"),
+    "parent": ("uint", None, "1"),
+    "generation": ("uint", None, "1"),
+    "diameter": ("float", None, "m"),
+    "char_stress": ("float", None, "Pa"),
+    "strength": ("float", None, "Pa"),
+    "coordination": ("uint", None, "1"),
+    "fmax": ("float", None, "N"),
+    "fmax_partner_kind": ("uint", None, "1"),
+    "fmax_partner": ("int", None, "1"),
+    "fmax_partner_diameter": ("float", None, "m"),
+    "sibling_force": ("float", None, "N"),
+    "release_active": ("uint", None, "1"),
+    "sigma_v": ("float", None, "Pa"),
+    "target": ("float", None, "Pa"),
+    "fragments": ("uint", 2, "1"),
+}
+NO_PARENT = 2**64 - 1
+
+
 class Checker:
     def __init__(self, path):
         self.path = path
@@ -204,6 +230,37 @@ class Checker:
         data = {}
         for name, (kind, units) in SERIES.items():
             data[name] = self.check_dataset(g, "/series", name, kind, None, units, n)
+        return data
+
+    def check_breakage(self, f):
+        """The record's columns, and its line of descent: every broken fragment was made by
+        an earlier row, every broken grain broke past its strength."""
+        if "breakage" not in f:
+            self.fail("/breakage", "missing group")
+            return None
+        g = f["breakage"]
+        n = g["id"].shape[0] if "id" in g else None
+        data = {}
+        for name, (kind, cols, units) in BREAKAGE.items():
+            data[name] = self.check_dataset(g, "/breakage", name, kind, cols, units, n)
+        if any(v is None for v in data.values()) or not n:
+            return data
+        made = {}
+        for k in range(n):
+            i = int(data["id"][k])
+            if i in made and made[i] is None:
+                self.fail("/breakage", f"row {k}: grain {i} broke twice")
+            if data["generation"][k] > 0 and i not in made:
+                self.fail("/breakage", f"row {k}: fragment {i} broke before any row made it")
+            if data["generation"][k] == 0 and int(data["parent"][k]) != NO_PARENT:
+                self.fail("/breakage", f"row {k}: an original grain with a parent")
+            if not data["char_stress"][k] >= data["strength"][k]:
+                self.fail("/breakage", f"row {k}: characteristic stress below its strength")
+            if int(data["fmax_partner_kind"][k]) > 3:
+                self.fail("/breakage", f"row {k}: partner kind {data['fmax_partner_kind'][k]}")
+            made[i] = None
+            for child in data["fragments"][k]:
+                made.setdefault(int(child), k)
         return data
 
     def check_snapshot(self, g, where, index):
@@ -368,8 +425,12 @@ class Checker:
             attrs = self.check_root(f)
             series = self.check_series(f)
             snaps, consolidated = self.check_snapshots(f)
+            breakage = self.check_breakage(f)
             if expect is not None:
                 self.check_expect(expect, attrs, series, snaps, consolidated)
+                if "breakage_rows" in expect and breakage is not None:
+                    got = len(breakage["id"]) if breakage.get("id") is not None else None
+                    self.close("expect breakage_rows", got, int(expect["breakage_rows"]), 0)
             rows = len(series["sigma_v"]) if series.get("sigma_v") is not None else 0
             summary = (f"{self.path}: status {attrs.get('status')}, {rows} series rows, "
                        f"{len(snaps)} snapshots"

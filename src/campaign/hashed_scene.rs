@@ -8,6 +8,9 @@
 //! values hashes as it did before they were added (tested with a campaign's hash written by
 //! the binary before `numerics.sort_after_breakage`).
 //!
+//! Added so far: `numerics.sort_after_breakage` (2026-12-21) and the section `procedure`
+//! (2026-12-22), each left out while at its default.
+//!
 //! The views below serialise the fields of [`SceneConfig`] and [`NumericsConfig`] in their
 //! declaration order; each is built by destructuring, so a new field does not compile until
 //! it is placed here (in the JSON as is, or left out at its old value as the added ones are).
@@ -17,6 +20,7 @@ use crate::oedometer::config::{
     BreakageConfig, LoadingConfig, NumericsConfig, OutputConfig, SampleConfig, StopConfig,
     WallsConfig,
 };
+use crate::oedometer::procedure::ProcedureConfig;
 use crate::oedometer::SceneConfig;
 use serde::Serialize;
 
@@ -29,6 +33,9 @@ pub(super) struct HashedScene<'a> {
     walls: &'a WallsConfig,
     loading: &'a LoadingConfig,
     breakage: &'a BreakageConfig,
+    /// Added 2026-12-22; before it, every run had the default loop.
+    #[serde(skip_serializing_if = "ProcedureConfig::is_default")]
+    procedure: &'a ProcedureConfig,
     numerics: HashedNumerics<'a>,
     stop: &'a StopConfig,
     output: &'a OutputConfig,
@@ -62,6 +69,7 @@ impl<'a> HashedScene<'a> {
             walls,
             loading,
             breakage,
+            procedure,
             numerics,
             stop,
             output,
@@ -82,6 +90,7 @@ impl<'a> HashedScene<'a> {
             walls,
             loading,
             breakage,
+            procedure,
             numerics: HashedNumerics {
                 dt_safety: *dt_safety,
                 density_scale: *density_scale,

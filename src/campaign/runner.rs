@@ -593,6 +593,7 @@ impl<'a> Run<'a> {
         };
         if let Some(f) = &mut file {
             f.set_config_yaml(&info.config_yaml);
+            f.set_breakage(&sim.breakage);
             f.write_main(&rows(&sim), Status::Running, "", "")?;
         }
         let interval = scene.output.snapshot_interval;
@@ -718,6 +719,7 @@ impl<'a> Run<'a> {
         let Some(f) = &mut self.file else {
             return Ok(());
         };
+        f.set_breakage(&self.sim.breakage);
         if level(r.target, self.interval) > prev_level || done {
             f.write_snapshot(&snapshot(
                 &self.sim,
@@ -749,6 +751,7 @@ impl<'a> Run<'a> {
             other => format!("stage failed ({other:?})"),
         };
         if let Some(mut f) = self.file.take() {
+            f.set_breakage(&self.sim.breakage);
             if let Some(b) = before {
                 f.write_snapshot(&snapshot(b, self.next_index, self.want.0, self.want.1))?;
             }

@@ -16,8 +16,9 @@ use hdf5::types::VarLenUnicode;
 use hdf5::{Extent, File, Group, H5Type, IndexType, IterationOrder, LinkType, Location};
 
 use super::{
-    snapshot_name, ContactSnapshot, OutputError, ParticleSnapshot, Result, RunInfo, SeriesRow,
-    SizeClasses, Snapshot, Status, DEMBREAK_VERSION, FORMAT, FORMAT_VERSION,
+    snapshot_name, BreakageRow, ContactSnapshot, OutputError, ParticleSnapshot, PartnerKind,
+    Result, RunInfo, SeriesRow, SizeClasses, Snapshot, Status, DEMBREAK_VERSION, FORMAT,
+    FORMAT_VERSION,
 };
 
 /// Deflate (zlib) level of every dataset, 0-9.
@@ -330,6 +331,124 @@ fn read_series_group(file: &File) -> hdf5::Result<Vec<SeriesRow>> {
         .collect())
 }
 
+/// The `/breakage` group: the breakage record, one 1-D dataset per field of [`BreakageRow`]
+/// (`fragments` is N x 2).
+fn write_breakage(file: &File, rows: &[BreakageRow]) -> hdf5::Result<()> {
+    let g = file.create_group("breakage")?;
+    let f = |f: fn(&BreakageRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    let u = |f: fn(&BreakageRow) -> u64| rows.iter().map(f).collect::<Vec<u64>>();
+    let u32c = |f: fn(&BreakageRow) -> u32| rows.iter().map(f).collect::<Vec<u32>>();
+    let u8c = |f: fn(&BreakageRow) -> u8| rows.iter().map(f).collect::<Vec<u8>>();
+    put_1d(&g, "stage", &u32c(|r| r.stage), "1")?;
+    put_1d(&g, "round", &u32c(|r| r.round), "1")?;
+    put_1d(&g, "step", &u(|r| r.step), "1")?;
+    put_1d(&g, "time", &f(|r| r.time), "s")?;
+    put_1d(&g, "id", &u(|r| r.id), "1")?;
+    put_1d(&g, "parent", &u(|r| r.parent), "1")?;
+    put_1d(&g, "generation", &u32c(|r| r.generation), "1")?;
+    put_1d(&g, "diameter", &f(|r| r.diameter), "m")?;
+    put_1d(&g, "char_stress", &f(|r| r.char_stress), "Pa")?;
+    put_1d(&g, "strength", &f(|r| r.strength), "Pa")?;
+    put_1d(&g, "coordination", &u32c(|r| r.coordination), "1")?;
+    put_1d(&g, "fmax", &f(|r| r.fmax), "N")?;
+    put_1d(
+        &g,
+        "fmax_partner_kind",
+        &u8c(|r| r.fmax_partner_kind as u8),
+        "1",
+    )?;
+    let partner: Vec<i64> = rows.iter().map(|r| r.fmax_partner).collect();
+    put_1d(&g, "fmax_partner", &partner, "1")?;
+    put_1d(
+        &g,
+        "fmax_partner_diameter",
+        &f(|r| r.fmax_partner_diameter),
+        "m",
+    )?;
+    put_1d(&g, "sibling_force", &f(|r| r.sibling_force), "N")?;
+    put_1d(
+        &g,
+        "release_active",
+        &u8c(|r| u8::from(r.release_active)),
+        "1",
+    )?;
+    put_1d(&g, "sigma_v", &f(|r| r.sigma_v), "Pa")?;
+    put_1d(&g, "target", &f(|r| r.target), "Pa")?;
+    let frags: Vec<[u64; 2]> = rows.iter().map(|r| r.fragments).collect();
+    put_rows(&g, "fragments", &frags, "1")
+}
+
+/// Reads the `/breakage` group; an empty record for a file written before it existed.
+fn read_breakage_group(file: &File) -> hdf5::Result<Vec<BreakageRow>> {
+    if !file.link_exists("breakage") {
+        return Ok(Vec::new());
+    }
+    let g = file.group("breakage")?;
+    let id: Vec<u64> = get_1d(&g, "id")?;
+    let n = id.len();
+    fn col<T: H5Type>(g: &Group, name: &str, n: usize) -> hdf5::Result<Vec<T>> {
+        let v: Vec<T> = get_1d(g, name)?;
+        if v.len() != n {
+            return Err(format!("breakage/{name}: {} rows, id has {n}", v.len()).into());
+        }
+        Ok(v)
+    }
+    let stage: Vec<u32> = col(&g, "stage", n)?;
+    let round: Vec<u32> = col(&g, "round", n)?;
+    let step: Vec<u64> = col(&g, "step", n)?;
+    let time: Vec<f64> = col(&g, "time", n)?;
+    let parent: Vec<u64> = col(&g, "parent", n)?;
+    let generation: Vec<u32> = col(&g, "generation", n)?;
+    let diameter: Vec<f64> = col(&g, "diameter", n)?;
+    let char_stress: Vec<f64> = col(&g, "char_stress", n)?;
+    let strength: Vec<f64> = col(&g, "strength", n)?;
+    let coordination: Vec<u32> = col(&g, "coordination", n)?;
+    let fmax: Vec<f64> = col(&g, "fmax", n)?;
+    let kind: Vec<u8> = col(&g, "fmax_partner_kind", n)?;
+    let partner: Vec<i64> = col(&g, "fmax_partner", n)?;
+    let partner_d: Vec<f64> = col(&g, "fmax_partner_diameter", n)?;
+    let sibling_force: Vec<f64> = col(&g, "sibling_force", n)?;
+    let release_active: Vec<u8> = col(&g, "release_active", n)?;
+    let sigma_v: Vec<f64> = col(&g, "sigma_v", n)?;
+    let target: Vec<f64> = col(&g, "target", n)?;
+    let fragments: Vec<[u64; 2]> = get_rows(&g, "fragments")?;
+    if fragments.len() != n {
+        return Err(format!("breakage/fragments: {} rows, id has {n}", fragments.len()).into());
+    }
+    (0..n)
+        .map(|i| {
+            let k = PartnerKind::from_code(kind[i]).ok_or_else(|| {
+                hdf5::Error::from(format!(
+                    "breakage/fmax_partner_kind: row {i} holds {}, allowed 0-3",
+                    kind[i]
+                ))
+            })?;
+            Ok(BreakageRow {
+                stage: stage[i],
+                round: round[i],
+                step: step[i],
+                time: time[i],
+                id: id[i],
+                parent: parent[i],
+                generation: generation[i],
+                diameter: diameter[i],
+                char_stress: char_stress[i],
+                strength: strength[i],
+                coordination: coordination[i],
+                fmax: fmax[i],
+                fmax_partner_kind: k,
+                fmax_partner: partner[i],
+                fmax_partner_diameter: partner_d[i],
+                sibling_force: sibling_force[i],
+                release_active: release_active[i] != 0,
+                sigma_v: sigma_v[i],
+                target: target[i],
+                fragments: fragments[i],
+            })
+        })
+        .collect()
+}
+
 /// Two arrays of a snapshot that must have one row per item but do not.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("{array} has {rows} rows, {reference} has {reference_rows}")]
@@ -600,6 +719,13 @@ pub fn read_snapshot(path: &Path, index: u32) -> Result<Snapshot> {
     Ok(s)
 }
 
+/// Reads the breakage record `/breakage` of a main file (empty for a file written before
+/// the record existed).
+pub fn read_breakage(path: &Path) -> Result<Vec<BreakageRow>> {
+    let file = open_h5(path).at(path, "opening")?;
+    read_breakage_group(&file).at(path, "reading /breakage")
+}
+
 /// Reads a standalone snapshot file (`<name>.h5.d/snap-<index>.h5`).
 pub fn read_snapshot_file(path: &Path) -> Result<Snapshot> {
     let file = open_h5(path).at(path, "opening")?;
@@ -620,6 +746,7 @@ pub struct SimulationFile {
     dir: PathBuf,
     info: RunInfo,
     series: Vec<SeriesRow>,
+    breakage: Vec<BreakageRow>,
     status: Status,
     status_message: String,
     stop_reason: String,
@@ -653,6 +780,7 @@ impl SimulationFile {
             dir: dir.to_path_buf(),
             info,
             series: Vec::new(),
+            breakage: Vec::new(),
             status: Status::Running,
             status_message: String::new(),
             stop_reason: String::new(),
@@ -683,6 +811,7 @@ impl SimulationFile {
             ));
         }
         let series = read_series(path)?;
+        let breakage = read_breakage(path)?;
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
@@ -699,6 +828,7 @@ impl SimulationFile {
             dir,
             info: header.info,
             series,
+            breakage,
             status: header.status,
             status_message: header.status_message,
             stop_reason: header.stop_reason,
@@ -764,6 +894,18 @@ impl SimulationFile {
     /// The series as last written.
     pub fn series(&self) -> &[SeriesRow] {
         &self.series
+    }
+
+    /// The breakage record as last written (or set).
+    pub fn breakage(&self) -> &[BreakageRow] {
+        &self.breakage
+    }
+
+    /// Replaces the breakage record, written with the main file from its next write on
+    /// ([`SimulationFile::write_main`], a snapshot, [`SimulationFile::consolidate`]).
+    pub fn set_breakage(&mut self, rows: &[BreakageRow]) {
+        self.breakage.clear();
+        self.breakage.extend_from_slice(rows);
     }
 
     /// The status as last written.
@@ -836,7 +978,8 @@ impl SimulationFile {
             &self.status_message,
             &self.stop_reason,
         )?;
-        write_series(file, &self.series)
+        write_series(file, &self.series)?;
+        write_breakage(file, &self.breakage)
     }
 
     /// Turns the run into one self-contained main file: writes (atomically) the root

@@ -4,6 +4,7 @@
 //! One simulation is one main file `<name>.h5` with
 //! - root attributes describing the run ([`RunInfo`], [`Status`], version numbers);
 //! - `/series`: one row per recorded stage ([`SeriesRow`]);
+//! - `/breakage`: one row per broken grain ([`BreakageRow`]), the breakage record;
 //! - `/snapshots/<index>`: full particle, contact and size-class state at chosen stages
 //!   ([`Snapshot`]).
 //!
@@ -22,7 +23,8 @@ mod hdf5_out;
 pub mod vtkhdf;
 
 pub use hdf5_out::{
-    read_header, read_series, read_snapshot, read_snapshot_file, FileHeader, SimulationFile,
+    read_breakage, read_header, read_series, read_snapshot, read_snapshot_file, FileHeader,
+    SimulationFile,
 };
 
 use std::fmt;
@@ -191,6 +193,85 @@ impl Default for SeriesRow {
             wall_s: 0.0,
         }
     }
+}
+
+/// What carried the largest normal contact force of a grain that broke
+/// ([`BreakageRow::fmax_partner_kind`]; stored as its `u8` code).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[repr(u8)]
+pub enum PartnerKind {
+    /// No contact (code 0).
+    None = 0,
+    /// Another grain, not its sibling (code 1).
+    Grain = 1,
+    /// Its sibling: the other fragment of the same parent, touching it (code 2).
+    Sibling = 2,
+    /// A wall (code 3).
+    Wall = 3,
+}
+
+impl PartnerKind {
+    /// The kind of code `c` (0-3), `None` for any other code.
+    pub fn from_code(c: u8) -> Option<Self> {
+        Some(match c {
+            0 => Self::None,
+            1 => Self::Grain,
+            2 => Self::Sibling,
+            3 => Self::Wall,
+            _ => return None,
+        })
+    }
+}
+
+/// One broken grain: a row of the breakage record (group `/breakage`, one 1-D dataset per
+/// field, in the order of breakage). All the grains of one check break together; their rows
+/// share `stage`, `round`, `step`, `sigma_v` and `target`, and are in slot order.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BreakageRow {
+    /// Index of the stage (the row of `/series` it is recorded in), from 0.
+    pub stage: u32,
+    /// Breakage round of that stage, from 0 (round k is the check after k rounds of
+    /// breakage and separation).
+    pub round: u32,
+    /// Time step number of the check.
+    pub step: u64,
+    /// Simulated time of the check, s.
+    pub time: f64,
+    /// Stable id of the grain.
+    pub id: u64,
+    /// Id of its parent, [`NO_PARENT`] for an original grain.
+    pub parent: u64,
+    /// Its generation (0 for an original grain).
+    pub generation: u32,
+    /// Its diameter, m.
+    pub diameter: f64,
+    /// Its characteristic stress at the check, Pa (the criterion's: q, p, sigma1 or F/d^2).
+    pub char_stress: f64,
+    /// Its strength, Pa.
+    pub strength: f64,
+    /// Its contacts at the check as the criterion counted them (walls included).
+    pub coordination: u32,
+    /// Its largest normal contact force, N.
+    pub fmax: f64,
+    /// What carried that force.
+    pub fmax_partner_kind: PartnerKind,
+    /// Id of what carried it: a particle id (>= 0), [`wall_contact_id`] for a wall (< 0);
+    /// -1 also when `fmax_partner_kind` is `None` (then read the kind, not the id).
+    pub fmax_partner: i64,
+    /// Diameter of the grain that carried it, m; NaN for a wall or no contact.
+    pub fmax_partner_diameter: f64,
+    /// Normal force of its contact with its sibling, N; 0 when they do not touch or it has
+    /// no sibling left (also when the criterion left that contact out,
+    /// `procedure.sibling_contact: exclude`: this is the force, not what the criterion saw).
+    pub sibling_force: f64,
+    /// Whether a `ramp` release of the overlap with its sibling was still active.
+    pub release_active: bool,
+    /// Vertical stress on the top platen at the check, Pa.
+    pub sigma_v: f64,
+    /// Target vertical stress of the stage, Pa.
+    pub target: f64,
+    /// Ids of its two fragments.
+    pub fragments: [u64; 2],
 }
 
 /// State of every particle at a snapshot (group `particles/`), arrays of length N.

@@ -1,5 +1,11 @@
-//! The checkpoint content of layouts 4 and 5, read so that runs checkpointed by the binaries
-//! before layout 6 continue.
+//! The checkpoint content of layouts 4, 5 and 6, read so that runs checkpointed by the
+//! binaries before layout 7 continue.
+//!
+//! Layout 6 is postcard 1 of the [`Checkpoint`] of its time: a configuration without the
+//! section `procedure`, encoded positionally, and no breakage record. It reads through
+//! [`Checkpoint6`], converted with `procedure` at its defaults (the loop those runs ran) and
+//! an empty record. From layout 7 on the configuration is stored as YAML text, where a new
+//! setting with a default needs no mirror.
 //!
 //! Layouts 4 (bincode 1) and 5 (postcard 1) encode the same content: the [`Checkpoint`] of
 //! their time, whose configuration had no `numerics.sort_after_breakage`. Both formats are
@@ -13,6 +19,7 @@ use super::config::{
     BreakageConfig, LoadingConfig, NumericsConfig, OutputConfig, SampleConfig, SceneConfig,
     StopConfig, WallsConfig,
 };
+use super::procedure::ProcedureConfig;
 use super::sample::PrepReport;
 use super::simulation::{Checkpoint, StageProgress, StageRecord, StopReason};
 use crate::dynamics::Material;
@@ -72,6 +79,7 @@ impl From<Checkpoint5> for Checkpoint {
                 walls: s.walls,
                 loading: s.loading,
                 breakage: s.breakage,
+                procedure: ProcedureConfig::default(),
                 numerics: NumericsConfig {
                     dt_safety: n.dt_safety,
                     density_scale: n.density_scale,
@@ -94,6 +102,100 @@ impl From<Checkpoint5> for Checkpoint {
             wall_s: c.wall_s,
             prep: c.prep,
             stage: c.stage,
+            breakage: Vec::new(),
+        }
+    }
+}
+
+/// [`SceneConfig`] of layout 6.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(super) struct Scene6 {
+    seed: u64,
+    sample: SampleConfig,
+    material: Material,
+    walls: WallsConfig,
+    loading: LoadingConfig,
+    breakage: BreakageConfig,
+    numerics: NumericsConfig,
+    stop: StopConfig,
+    output: OutputConfig,
+}
+
+/// [`Checkpoint`] of layout 6.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(super) struct Checkpoint6 {
+    config: Scene6,
+    world: WorldState,
+    target: f64,
+    n_broken: u64,
+    work: f64,
+    h0: f64,
+    series: Vec<StageRecord>,
+    stop: Option<StopReason>,
+    wall_s: f64,
+    prep: PrepReport,
+    stage: Option<StageProgress>,
+}
+
+impl From<Checkpoint6> for Checkpoint {
+    fn from(c: Checkpoint6) -> Self {
+        let s = c.config;
+        Checkpoint {
+            config: SceneConfig {
+                seed: s.seed,
+                sample: s.sample,
+                material: s.material,
+                walls: s.walls,
+                loading: s.loading,
+                breakage: s.breakage,
+                procedure: ProcedureConfig::default(),
+                numerics: s.numerics,
+                stop: s.stop,
+                output: s.output,
+            },
+            world: c.world,
+            target: c.target,
+            n_broken: c.n_broken,
+            work: c.work,
+            h0: c.h0,
+            series: c.series,
+            stop: c.stop,
+            wall_s: c.wall_s,
+            prep: c.prep,
+            stage: c.stage,
+            breakage: Vec::new(),
+        }
+    }
+}
+
+impl Checkpoint6 {
+    /// The layout-6 content of `c` (its record and `procedure` dropped): what the binaries
+    /// before layout 7 wrote, for the tests of the reader.
+    #[cfg(test)]
+    pub(super) fn of(c: &Checkpoint) -> Self {
+        let s = c.config.clone();
+        Self {
+            config: Scene6 {
+                seed: s.seed,
+                sample: s.sample,
+                material: s.material,
+                walls: s.walls,
+                loading: s.loading,
+                breakage: s.breakage,
+                numerics: s.numerics,
+                stop: s.stop,
+                output: s.output,
+            },
+            world: c.world.clone(),
+            target: c.target,
+            n_broken: c.n_broken,
+            work: c.work,
+            h0: c.h0,
+            series: c.series.clone(),
+            stop: c.stop.clone(),
+            wall_s: c.wall_s,
+            prep: c.prep.clone(),
+            stage: c.stage.clone(),
         }
     }
 }

@@ -5,6 +5,7 @@
 //! cylinder, Hertz–Mindlin silica (G = 28 GPa, nu = 0.25, rho = 2650 kg/m3, mu = 0.5),
 //! 125 kPa stress increments, platen speed capped at 0.1 m/s, Weibull strengths with m = 3.3.
 
+use super::procedure::ProcedureConfig;
 use crate::breakage::{Criterion, SizeEffect};
 use crate::dynamics::{IntegrationParameters, Material};
 use crate::error::InvalidValue;
@@ -27,6 +28,8 @@ pub struct SceneConfig {
     pub loading: LoadingConfig,
     /// Particle breakage.
     pub breakage: BreakageConfig,
+    /// The breakage loop of a stage ([`ProcedureConfig`]).
+    pub procedure: ProcedureConfig,
     /// Time integration.
     pub numerics: NumericsConfig,
     /// When to stop.
@@ -44,6 +47,7 @@ impl Default for SceneConfig {
             walls: WallsConfig::default(),
             loading: LoadingConfig::default(),
             breakage: BreakageConfig::default(),
+            procedure: ProcedureConfig::default(),
             numerics: NumericsConfig::default(),
             stop: StopConfig::default(),
             output: OutputConfig::default(),

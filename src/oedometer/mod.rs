@@ -2,6 +2,7 @@
 //! breakage.
 //!
 //! - [`config`]: the scene configuration (YAML schema, defaults, validation);
+//! - [`procedure`]: the settings of a stage's breakage loop;
 //! - [`sample`]: sample preparation;
 //! - [`simulation`]: the stress-controlled loading procedure with breakage;
 //! - [`snapshot`]: the HDF5 records (series rows, snapshots) of a simulation;
@@ -9,6 +10,7 @@
 
 mod checkpoint_layout5;
 pub mod config;
+pub mod procedure;
 pub mod sample;
 pub mod simulation;
 pub mod snapshot;

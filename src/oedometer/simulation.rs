@@ -10,8 +10,9 @@
 //! holds what the stage has accumulated so far, and a checkpoint taken there (see
 //! [`Simulation::run_stage_with`]) continues the stage bit for bit.
 
-use super::checkpoint_layout5::Checkpoint5;
+use super::checkpoint_layout5::{Checkpoint5, Checkpoint6};
 use super::config::{CapBasis, ReleaseConfig, ReleaseMode, SceneConfig};
+use super::procedure::{RoundCheck, RoundPlaten, SiblingContact};
 use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
 use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain};
 use crate::breakage::inherit::inherited_overlaps;
@@ -20,7 +21,9 @@ use crate::dynamics::integration::fines_inertia_factor;
 use crate::dynamics::particles::NewParticle;
 use crate::error::{CheckpointError, Error, InvalidValue};
 use crate::geometry::volume::{solid_volume, SolidVolume};
+use crate::io::{wall_contact_id, BreakageRow, PartnerKind};
 use crate::math::norm;
+use crate::pipeline::loads::{LoadOptions, ParticleLoads, Partner};
 use crate::pipeline::world::SiblingRelease;
 use crate::pipeline::{StepError, World, WorldState};
 use rayon::prelude::*;
@@ -118,6 +121,18 @@ pub enum Equilibrium {
     Deadline,
 }
 
+/// What one breakage check found ([`Simulation::breakage_check`]).
+#[derive(Clone, Debug, Default)]
+pub struct BreakageCheck {
+    /// The grains at or above their strength: slot, minor principal direction, largest
+    /// contact force (N), in slot order (the argument of [`Simulation::break_particles`]).
+    pub broken: Vec<(usize, [f64; 3], f64)>,
+    /// Their characteristic stresses, Pa, in the same order.
+    pub char_stress: Vec<f64>,
+    /// The loads of every particle that the check saw.
+    pub loads: ParticleLoads,
+}
+
 /// The state of a loading stage between two of its breakage checks: the target is already
 /// raised, some rounds of breakage and separation are done. Saved in mid-stage checkpoints.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -162,12 +177,17 @@ pub struct Simulation {
     /// The stage in progress, when the simulation was saved (or is) between two breakage
     /// checks of a stage; None between stages.
     pub stage: Option<StageProgress>,
+    /// The breakage record: one row per broken grain since the start, in the order of
+    /// breakage (`/breakage` of the HDF5 file).
+    pub breakage: Vec<BreakageRow>,
 }
 
 /// Everything a simulation needs to continue exactly where it stopped.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Checkpoint {
-    /// Configuration.
+    /// Configuration, encoded as its YAML text (layout 7), so that a setting added later
+    /// with a default reads from an earlier checkpoint without a new layout.
+    #[serde(with = "config_as_yaml")]
     pub config: SceneConfig,
     /// DEM state.
     pub world: WorldState,
@@ -189,15 +209,40 @@ pub struct Checkpoint {
     pub prep: PrepReport,
     /// The stage in progress (mid-stage checkpoint), None between stages.
     pub stage: Option<StageProgress>,
+    /// The breakage record so far (empty for a run continued from layout 6 or before, whose
+    /// earlier breakages were not recorded).
+    pub breakage: Vec<BreakageRow>,
 }
 
-/// First bytes of a checkpoint file of the current layout (version 6: [`Checkpoint`], whose
-/// configuration holds `numerics.sort_after_breakage`, encoded with postcard 1).
+/// The scene of a layout-7 checkpoint as YAML text: every f64 is written in its shortest
+/// exact decimal form, so the configuration reads back bit for bit; a key missing from an
+/// older checkpoint takes its default.
+mod config_as_yaml {
+    use super::SceneConfig;
+    use serde::{de::Error as _, ser::Error as _, Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(c: &SceneConfig, s: S) -> Result<S::Ok, S::Error> {
+        let text = serde_yaml::to_string(c).map_err(S::Error::custom)?;
+        s.serialize_str(&text)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<SceneConfig, D::Error> {
+        let text = String::deserialize(d)?;
+        serde_yaml::from_str(&text).map_err(D::Error::custom)
+    }
+}
+
+/// First bytes of a checkpoint file of the current layout (version 7: [`Checkpoint`] with the
+/// breakage record, its configuration as YAML text, encoded with postcard 1).
 ///
 /// A checkpoint file is the 8-byte magic of its layout, then the encoding of [`Checkpoint`]
 /// and nothing after it. Postcard 1 writes varint integers and lengths, and each f64 as its
 /// 8 little-endian bytes, so every float comes back bit for bit, NaN payloads included.
-const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT06";
+const CHECKPOINT_MAGIC: &[u8; 8] = b"DBCKPT07";
+/// First bytes of layout 6: the configuration encoded positionally, with
+/// `numerics.sort_after_breakage` and without the section `procedure`, and no breakage
+/// record ([`super::checkpoint_layout5::Checkpoint6`]); still read, never written.
+const CHECKPOINT_MAGIC_V6: &[u8; 8] = b"DBCKPT06";
 /// First bytes of layout 5: the checkpoint before `numerics.sort_after_breakage`, encoded
 /// with postcard 1 ([`super::checkpoint_layout5`]); still read, so that runs checkpointed by
 /// the binaries before layout 6 continue; never written.
@@ -272,6 +317,7 @@ impl Simulation {
             wall_s: t0.elapsed().as_secs_f64(),
             prep,
             stage: None,
+            breakage: Vec::new(),
         })
     }
 
@@ -289,6 +335,7 @@ impl Simulation {
             wall_s: self.wall_s,
             prep: self.prep.clone(),
             stage: self.stage.clone(),
+            breakage: self.breakage.clone(),
         }
     }
 
@@ -308,11 +355,12 @@ impl Simulation {
             wall_s: c.wall_s,
             prep: c.prep,
             stage: c.stage,
+            breakage: c.breakage,
         })
     }
 
     /// Writes the checkpoint to `path` atomically (temporary file, fsync, rename): the
-    /// 8-byte header `DBCKPT06`, then the postcard encoding of [`Checkpoint`] (layout 6).
+    /// 8-byte header `DBCKPT07`, then the postcard encoding of [`Checkpoint`] (layout 7).
     pub fn save_checkpoint(&self, path: &std::path::Path) -> Result<(), Error> {
         let bytes =
             postcard::to_extend(&self.checkpoint(), CHECKPOINT_MAGIC.to_vec()).map_err(|e| {
@@ -324,9 +372,10 @@ impl Simulation {
         Ok(crate::io_util::write_atomic(path, &bytes)?)
     }
 
-    /// Reads a checkpoint written by [`Simulation::save_checkpoint`] (layout 6), or by the
-    /// binaries before it (layout 5, postcard; layout 4, bincode; both without
-    /// `numerics.sort_after_breakage`, which they continue without). A checkpoint of an
+    /// Reads a checkpoint written by [`Simulation::save_checkpoint`] (layout 7), or by the
+    /// binaries before it (layout 6, without the section `procedure`, which it continues at
+    /// its defaults, and without a breakage record; layout 5, postcard; layout 4, bincode;
+    /// both also without `numerics.sort_after_breakage`, which they continue without). A checkpoint of an
     /// earlier layout is refused with a message that says so: its stages hold the void ratio
     /// of another definition, or its configuration lacks a setting, and a run continued from
     /// it would mix the two.
@@ -397,6 +446,12 @@ impl Simulation {
     /// Runs `n` steps with the servo driving the top platen towards the target (the time
     /// step bounded first, see [`Simulation::bound_time_step`]).
     pub fn servo_steps(&mut self, n: u64) -> Result<(), StepError> {
+        self.platen_steps(n, RoundPlaten::Servo)
+    }
+
+    /// Runs `n` steps with the top platen moved as `mode` says ([`RoundPlaten`]): the servo
+    /// towards the target, held still, or the servo only away from the sample.
+    pub fn platen_steps(&mut self, n: u64, mode: RoundPlaten) -> Result<(), StepError> {
         self.bound_time_step();
         let target = self.target;
         let a = area(&self.config);
@@ -406,13 +461,44 @@ impl Simulation {
             let top = &w.walls[WALL_TOP];
             let sigma = top.force[2] / a;
             let err = target - sigma;
+            // v > 0 moves the platen toward the sample.
             let v = if top.stiffness > 0.0 {
                 (gain * err * a / (top.stiffness * w.dt)).clamp(-vmax, vmax)
             } else {
                 vmax
             };
+            let v = match mode {
+                RoundPlaten::Servo => v,
+                RoundPlaten::Hold => 0.0,
+                RoundPlaten::Retract => v.min(0.0),
+            };
             w.walls[WALL_TOP].velocity = [0.0, 0.0, -v];
         })
+    }
+
+    /// Lets the packing settle with the platen as `mode` says until the unbalanced-force
+    /// ratio is within `loading.unbalanced_force_tolerance`, the step limit
+    /// `loading.max_equilibrium_steps` or the wall-clock `deadline` (the check `at_rest`).
+    fn settle(
+        &mut self,
+        mode: RoundPlaten,
+        deadline: Option<Instant>,
+    ) -> Result<Equilibrium, StepError> {
+        let l = self.config.loading.clone();
+        let mut steps = 0u64;
+        loop {
+            self.platen_steps(l.check_interval, mode)?;
+            steps += l.check_interval;
+            if self.world.unbalanced_force_ratio() <= l.unbalanced_force_tolerance {
+                return Ok(Equilibrium::Reached);
+            }
+            if steps >= l.max_equilibrium_steps {
+                return Ok(Equilibrium::StepLimit);
+            }
+            if deadline.is_some_and(|d| Instant::now() > d) {
+                return Ok(Equilibrium::Deadline);
+            }
+        }
     }
 
     /// Runs the servo until equilibrium, the step limit `loading.max_equilibrium_steps` or the
@@ -442,14 +528,28 @@ impl Simulation {
     /// Slots of the particles at or above their strength, each with its minor principal
     /// direction and largest contact force.
     pub fn find_breaking(&self) -> Vec<(usize, [f64; 3], f64)> {
-        let Some(_) = &self.weibull else {
-            return Vec::new();
-        };
+        self.breakage_check().broken
+    }
+
+    /// The loads a breakage check sees: every contact, or all but the siblings' with
+    /// `procedure.sibling_contact: exclude`.
+    pub fn check_loads(&self) -> ParticleLoads {
+        self.world.particle_loads_with(LoadOptions {
+            exclude_siblings: self.config.procedure.sibling_contact == SiblingContact::Exclude,
+        })
+    }
+
+    /// A breakage check: the grains that break ([`Simulation::find_breaking`]), with their
+    /// characteristic stresses and the loads it saw.
+    pub fn breakage_check(&self) -> BreakageCheck {
+        if self.weibull.is_none() {
+            return BreakageCheck::default();
+        }
         let b = &self.config.breakage;
-        let loads = self.world.particle_loads();
+        let loads = self.check_loads();
         let p = &self.world.particles;
         let crit = b.criterion;
-        (0..p.len())
+        let found: Vec<((usize, [f64; 3], f64), f64)> = (0..p.len())
             .into_par_iter()
             .filter_map(|i| {
                 if !p.strength[i].is_finite() {
@@ -458,7 +558,69 @@ impl Simulation {
                 let d = 2.0 * p.radius[i];
                 let pr = principal_stresses(loads.stress[i]);
                 let cs = crit.characteristic_stress(&pr.values, loads.fmax[i], d);
-                (cs >= p.strength[i]).then_some((i, pr.directions[2], loads.fmax[i]))
+                (cs >= p.strength[i]).then_some(((i, pr.directions[2], loads.fmax[i]), cs))
+            })
+            .collect();
+        let (broken, char_stress) = found.into_iter().unzip();
+        BreakageCheck {
+            broken,
+            char_stress,
+            loads,
+        }
+    }
+
+    /// The rows of the breakage record for the grains of `check` about to break in `round`
+    /// of the stage in progress (their fragments get the next ids, two per grain in order,
+    /// as [`Simulation::break_particles`] gives them).
+    fn breakage_rows(&self, check: &BreakageCheck, round: u64) -> Vec<BreakageRow> {
+        let w = &self.world;
+        let p = &w.particles;
+        let sigma_v = self.sigma_v();
+        let stage = self.series.len() as u32;
+        let released = |id: u64| w.release.iter().any(|r| r.id_a == id || r.id_b == id);
+        check
+            .broken
+            .iter()
+            .zip(&check.char_stress)
+            .enumerate()
+            .map(|(k, (&(slot, _, fmax), &cs))| {
+                let (kind, partner, partner_d) = match check.loads.fmax_partner[slot] {
+                    Partner::None => (PartnerKind::None, -1, f64::NAN),
+                    Partner::Wall(wi) => (PartnerKind::Wall, wall_contact_id(wi), f64::NAN),
+                    Partner::Grain(j) => {
+                        let sibling = p.parent[slot] != crate::dynamics::particles::NO_PARENT
+                            && p.parent[j] == p.parent[slot];
+                        let kind = if sibling {
+                            PartnerKind::Sibling
+                        } else {
+                            PartnerKind::Grain
+                        };
+                        (kind, p.id[j] as i64, 2.0 * p.radius[j])
+                    }
+                };
+                let first = p.next_id + 2 * k as u64;
+                BreakageRow {
+                    stage,
+                    round: round as u32,
+                    step: w.steps,
+                    time: w.time,
+                    id: p.id[slot],
+                    parent: p.parent[slot],
+                    generation: p.generation[slot],
+                    diameter: 2.0 * p.radius[slot],
+                    char_stress: cs,
+                    strength: p.strength[slot],
+                    coordination: check.loads.coordination[slot],
+                    fmax,
+                    fmax_partner_kind: kind,
+                    fmax_partner: partner,
+                    fmax_partner_diameter: partner_d,
+                    sibling_force: w.sibling_contact_force(slot),
+                    release_active: released(p.id[slot]),
+                    sigma_v,
+                    target: self.target,
+                    fragments: [first, first + 1],
+                }
             })
             .collect()
     }
@@ -669,9 +831,21 @@ impl Simulation {
         // Whether the stage ends at an equilibrium with no breakage left; false when a limit
         // ends it first (mid-cascade or short of equilibrium).
         let mut equilibrium = false;
+        let proc = self.config.procedure.clone();
+        // Whether the next check is made at the target's equilibrium (the servo runs to it
+        // first): always at the stage's first check and with `check: equilibrium`; with the
+        // other checks after a round, only once such a check has found nothing. (A stage
+        // resumed mid-way resumes after a round, so `rounds` alone says which.)
+        let mut at_target = prog.rounds == 0 || proc.check == RoundCheck::Equilibrium;
         loop {
             let t = self.world.counters.start();
-            let eq = self.equilibrate(deadline)?;
+            let eq = if at_target {
+                self.equilibrate(deadline)?
+            } else if proc.check == RoundCheck::AtRest {
+                self.settle(proc.round_platen, deadline)?
+            } else {
+                Equilibrium::Reached
+            };
             self.world.counters.add_since(t, |c| &mut c.equilibrate);
             if eq == Equilibrium::StepLimit {
                 prog.timeouts += 1;
@@ -680,24 +854,31 @@ impl Simulation {
                 break;
             }
             let t = self.world.counters.start();
-            let broken = self.find_breaking();
+            let check = self.breakage_check();
             self.world.counters.add_since(t, |c| &mut c.breakage_check);
-            if broken.is_empty() {
-                equilibrium = eq == Equilibrium::Reached;
-                break;
+            if check.broken.is_empty() {
+                if at_target {
+                    equilibrium = eq == Equilibrium::Reached;
+                    break;
+                }
+                // Nothing broke in the relaxed state: re-apply the stress, check again.
+                at_target = true;
+                continue;
             }
             let t = self.world.counters.start();
             prog.ke_before = prog
                 .ke_before
                 .max(self.world.particles.kinetic_energy_integrated());
-            self.break_particles(&broken);
+            let rows = self.breakage_rows(&check, prog.rounds);
+            self.breakage.extend(rows);
+            self.break_particles(&check.broken);
             self.world.counters.add_since(t, |c| &mut c.fragmentation);
             let t = self.world.counters.start();
             let sep = self.config.breakage.separation_steps;
             let mut done = 0;
             while done < sep {
                 let n = 100.min(sep - done);
-                self.servo_steps(n)?;
+                self.platen_steps(n, proc.round_platen)?;
                 done += n;
                 prog.ke_peak = prog
                     .ke_peak
@@ -705,6 +886,7 @@ impl Simulation {
             }
             self.world.counters.add_since(t, |c| &mut c.separation);
             prog.rounds += 1;
+            at_target = proc.check == RoundCheck::Equilibrium;
             // The particle-count and time-step limits end the stage at once (recorded
             // without equilibrium): each further round of a comminution cascade would cost
             // more than the last.
@@ -769,7 +951,7 @@ impl Simulation {
     }
 }
 
-/// The [`Checkpoint`] in the bytes of a checkpoint file of layout 6, 5 or 4; the error says
+/// The [`Checkpoint`] in the bytes of a checkpoint file of layout 7, 6, 5 or 4; the error says
 /// which layout an older file has, or why its body cannot be decoded.
 fn decode_checkpoint(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
     if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC.as_slice()) {
@@ -779,6 +961,14 @@ fn decode_checkpoint(bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
             return Err(CheckpointError::Trailing(rest.len()));
         }
         return Ok(c);
+    }
+    if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V6.as_slice()) {
+        let (c, rest) =
+            postcard::take_from_bytes::<Checkpoint6>(body).map_err(CheckpointError::Decode)?;
+        if !rest.is_empty() {
+            return Err(CheckpointError::Trailing(rest.len()));
+        }
+        return Ok(c.into());
     }
     if let Some(body) = bytes.strip_prefix(CHECKPOINT_MAGIC_V5.as_slice()) {
         let (c, rest) =
@@ -854,11 +1044,11 @@ mod tests {
     /// `data/checkpoints/crush.ckpt` is kept in layout 4 for this test (and for `dembreak bench
     /// --scene crush`, whose fingerprint it fixes). Its content, re-encoded through the mirror
     /// of layouts 4 and 5, gives the file's own bytes (so the mirror is the old layout field
-    /// for field); the same content in layout 5 reads to the same checkpoint, with
-    /// `sort_after_breakage` off; and a simulation saved in layout 6 reads back to the same
-    /// state, bit for bit.
+    /// for field); the same content in layouts 5 and 6 reads to the same checkpoint, with
+    /// `sort_after_breakage` off, the procedure at its defaults and an empty breakage record;
+    /// and a simulation saved in layout 7 reads back to the same state, bit for bit.
     #[test]
-    fn layout_4_and_5_checkpoints_are_read_and_a_layout_6_round_trip_is_exact() {
+    fn layout_4_5_and_6_checkpoints_are_read_and_a_layout_7_round_trip_is_exact() {
         let file =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/checkpoints/crush.ckpt");
         let bytes = std::fs::read(&file).unwrap();
@@ -869,6 +1059,7 @@ mod tests {
         );
         let c4 = decode_checkpoint(&bytes).unwrap();
         assert!(!c4.config.numerics.sort_after_breakage);
+        assert!(c4.config.procedure.is_default() && c4.breakage.is_empty());
         let mirror: Checkpoint5 = bincode::deserialize(&bytes[8..]).unwrap();
         assert!(
             bincode::serialize(&mirror).unwrap() == bytes[8..],
@@ -878,16 +1069,48 @@ mod tests {
         v5.extend(postcard::to_stdvec(&mirror).unwrap());
         let c5 = decode_checkpoint(&v5).unwrap();
         assert!(c5 == c4, "layout 5 does not read to the layout-4 content");
-        let mut v6 = CHECKPOINT_MAGIC.to_vec();
-        v6.extend(postcard::to_stdvec(&c4).unwrap());
-        assert!(decode_checkpoint(&v6).unwrap() == c4);
-        // Layout 6 holds the new setting.
+        let mut v6 = CHECKPOINT_MAGIC_V6.to_vec();
+        v6.extend(postcard::to_stdvec(&Checkpoint6::of(&c4)).unwrap());
+        let c6 = decode_checkpoint(&v6).unwrap();
+        assert!(c6 == c4, "layout 6 does not read to the layout-4 content");
+        let mut v7 = CHECKPOINT_MAGIC.to_vec();
+        v7.extend(postcard::to_stdvec(&c4).unwrap());
+        assert!(decode_checkpoint(&v7).unwrap() == c4);
+        // Layout 7 holds the settings added since, and the breakage record.
         let mut on = c4.clone();
         on.config.numerics.sort_after_breakage = true;
-        let mut v6 = CHECKPOINT_MAGIC.to_vec();
-        v6.extend(postcard::to_stdvec(&on).unwrap());
-        assert!(decode_checkpoint(&v6).unwrap() == on);
-        // Through the files: layout 4 read, saved in layout 6, read again.
+        on.config.procedure.sibling_contact = super::super::procedure::SiblingContact::Exclude;
+        on.config.procedure.check = super::super::procedure::RoundCheck::AtRest;
+        on.breakage.push(crate::io::BreakageRow {
+            stage: 3,
+            round: 1,
+            step: 12_345,
+            time: 1.5e-3,
+            id: 7,
+            parent: crate::io::NO_PARENT,
+            generation: 0,
+            diameter: 1.9e-3,
+            char_stress: 2.5e7,
+            strength: 2.4e7,
+            coordination: 4,
+            fmax: 12.0,
+            fmax_partner_kind: crate::io::PartnerKind::Wall,
+            fmax_partner: 2,
+            fmax_partner_diameter: f64::NAN,
+            sibling_force: 0.0,
+            release_active: false,
+            sigma_v: 4.0e5,
+            target: 5.0e5,
+            fragments: [900, 901],
+        });
+        let mut v7 = CHECKPOINT_MAGIC.to_vec();
+        v7.extend(postcard::to_stdvec(&on).unwrap());
+        let back = decode_checkpoint(&v7).unwrap();
+        assert!(
+            postcard::to_stdvec(&back).unwrap() == postcard::to_stdvec(&on).unwrap(),
+            "layout 7 does not hold the procedure or the record"
+        );
+        // Through the files: layout 4 read, saved in layout 7, read again.
         let sim = Simulation::load_checkpoint(&file).unwrap();
         let dir = std::env::temp_dir().join(format!("dembreak-ckpt6-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -898,10 +1121,10 @@ mod tests {
         let enc = |s: &Simulation| postcard::to_stdvec(&s.checkpoint()).unwrap();
         assert!(
             enc(&back) == enc(&sim),
-            "layout 6 file round trip not exact"
+            "layout 7 file round trip not exact"
         );
-        // Trailing bytes after a layout-6 or layout-5 body are refused.
-        for mut body in [v6, v5] {
+        // Trailing bytes after a layout-7, 6 or 5 body are refused.
+        for mut body in [v7, v6, v5] {
             body.push(0);
             let e = decode_checkpoint(&body).unwrap_err().to_string();
             assert!(e.contains("after the end"), "{e}");

@@ -555,7 +555,8 @@ fn campaign_files_pass_the_h5py_checker() {
                 "snapshots": snaps,
                 "snapshot_sizes": {snaps.last().unwrap().to_string():
                                    {"particles": last.n_particles}},
-                "consolidated": true
+                "consolidated": true,
+                "breakage_rows": last.n_broken
             });
             let o = python_script("check_h5.py", &h5, &["--expect-json", &expect.to_string()]);
             assert!(o.status.success(), "check_h5: {}{}", stdout(&o), stderr(&o));
@@ -811,6 +812,18 @@ fn killed_campaign_resumes_to_the_uninterrupted_result() {
             format!("{:?}", series_without_wall(&sa)),
             format!("{:?}", series_without_wall(&sb)),
             "{}: series differ",
+            sim.name
+        );
+        // The breakage record too, row for row (NaN partner diameters compare through Debug).
+        let (ba, bb) = (
+            io::read_breakage(&a).unwrap(),
+            io::read_breakage(&b).unwrap(),
+        );
+        assert_eq!(ba.len() as u64, sa.last().unwrap().n_broken, "{}", sim.name);
+        assert_eq!(
+            format!("{ba:?}"),
+            format!("{bb:?}"),
+            "{}: breakage records differ",
             sim.name
         );
         for &k in &ha.snapshots {

@@ -21,5 +21,6 @@ mod hard_cases;
 mod io_hdf5;
 mod oedometer;
 mod paraview;
+mod procedure;
 mod release;
 mod slurm;

@@ -290,13 +290,23 @@ fn thread_count_does_not_change_a_breakage_run_with(sort: bool) {
         pool.install(|| {
             let mut s = Simulation::new(c.clone()).unwrap();
             let series = run_series(&mut s, 3);
-            (series, s.world.particles.position.clone())
+            (
+                series,
+                s.world.particles.position.clone(),
+                format!("{:?}", s.breakage),
+                s.breakage.len(),
+            )
         })
     };
     let one = run(1);
     let two = run(2);
     assert_eq!(one.0, two.0);
     assert_eq!(one.1, two.1);
+    assert!(one.3 > 0, "no breakage recorded");
+    assert_eq!(
+        one.2, two.2,
+        "the breakage record depends on the thread count"
+    );
 }
 
 /// The positions of `sim`'s particles by id.
