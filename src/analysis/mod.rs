@@ -3,6 +3,7 @@
 //! per simulation, their mean and spread across seeds, and the `dembreak summary` output.
 //!
 //! - [`metrics`]: the metric functions on plain arrays (fits with their rules);
+//! - [`trace`]: the line of descent of the fine breakages, from the breakage record;
 //! - [`summary`]: reading a folder of `*.h5` files, per-simulation and per-group summaries,
 //!   JSON and table output ([`summary_json`], [`summary_table`]; `dembreak summary` is
 //!   [`crate::cli::summary`]).
@@ -11,6 +12,7 @@
 
 pub mod metrics;
 pub mod summary;
+pub mod trace;
 
 pub use metrics::{
     compression_law_slope, fractal_dimension, linear_fit, ncl_fit, proportional_fit, size_class,

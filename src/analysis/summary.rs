@@ -6,9 +6,10 @@ use super::metrics::{
     compression_law_slope, fractal_dimension, interpolate, mean_std, ncl_fit, proportional_fit,
     size_class_counts, yield_point, FractalFit,
 };
+use super::trace::{breakage_trace, BreakageTrace};
 use crate::breakage::{Criterion, WeibullStrength};
 use crate::error::Error;
-use crate::io::{read_header, read_series, read_snapshot, SeriesRow, Snapshot};
+use crate::io::{read_breakage, read_header, read_series, read_snapshot, SeriesRow, Snapshot};
 use crate::oedometer::SceneConfig;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -48,7 +49,16 @@ pub struct SnapshotMetrics {
     pub fractal_d_max_m: Option<f64>,
     /// Intercept a of the fitted line log10 n = a - D log10 d (d in m, n the class count).
     pub fractal_intercept: Option<f64>,
+    /// Diameter of the finest particle, m (`None` when the snapshot has no particle arrays).
+    pub finest_diameter_m: Option<f64>,
+    /// Particles finer than [`FINE_DIAMETER_M`] (`None` without particle arrays).
+    pub n_fine: Option<u64>,
 }
+
+/// The diameter below which a grain is a fine in the summary's fine measures
+/// ([`SnapshotMetrics::n_fine`], [`SimulationSummary::breakage_trace`]): 0.1 mm, a twentieth of
+/// the paper's grains, about 13 generations of equal-halves breakage below them.
+pub const FINE_DIAMETER_M: f64 = 1e-4;
 
 /// Metrics of one simulation (one object of the JSON array). `None` = null = undefined.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -164,6 +174,10 @@ pub struct SimulationSummary {
     pub wall_s: Option<f64>,
     /// Metrics of every snapshot (evolution with stress).
     pub snapshots: Vec<SnapshotMetrics>,
+    /// The line of descent of the fine breakages (grains finer than [`FINE_DIAMETER_M`]), from
+    /// the breakage record ([`super::trace`]); null for a file without a record (written
+    /// before it existed) or with no breakage.
+    pub breakage_trace: Option<BreakageTrace>,
     /// Remarks (defaults assumed, a snapshot unreadable, why a metric is null).
     pub notes: Vec<String>,
     /// Why the file could not be analysed at all.
@@ -341,6 +355,10 @@ fn fill(path: &Path, out: &mut SimulationSummary) -> Result<(), Error> {
     fill_work(out, &rows, n0, d0);
     fill_snapshots(out, path, &header.snapshots, d0);
     fill_yield_snapshot(out);
+    let record = read_breakage(path)?;
+    if !record.is_empty() {
+        out.breakage_trace = Some(breakage_trace(&record, FINE_DIAMETER_M));
+    }
     Ok(())
 }
 
@@ -514,6 +532,19 @@ fn fill_snapshots(out: &mut SimulationSummary, path: &Path, snapshots: &[u32], d
             fractal_d_min_m: fit.map(|f| f.d_min),
             fractal_d_max_m: fit.map(|f| f.d_max),
             fractal_intercept: fit.map(|f| f.intercept),
+            finest_diameter_m: snap
+                .particles
+                .radius
+                .iter()
+                .map(|r| 2.0 * r)
+                .min_by(f64::total_cmp),
+            n_fine: (!snap.particles.radius.is_empty()).then(|| {
+                snap.particles
+                    .radius
+                    .iter()
+                    .filter(|&&r| 2.0 * r < FINE_DIAMETER_M)
+                    .count() as u64
+            }),
         });
         last_classes = Some((cd, cn));
     }

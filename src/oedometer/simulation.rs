@@ -121,12 +121,16 @@ pub enum Equilibrium {
     Deadline,
 }
 
+/// A grain a check found breaking: its slot, the unit direction of its minor principal
+/// stress (sigma3) and its largest contact force, N.
+pub type Breaking = (usize, [f64; 3], f64);
+
 /// What one breakage check found ([`Simulation::breakage_check`]).
 #[derive(Clone, Debug, Default)]
 pub struct BreakageCheck {
     /// The grains at or above their strength: slot, minor principal direction, largest
     /// contact force (N), in slot order (the argument of [`Simulation::break_particles`]).
-    pub broken: Vec<(usize, [f64; 3], f64)>,
+    pub broken: Vec<Breaking>,
     /// Their characteristic stresses, Pa, in the same order.
     pub char_stress: Vec<f64>,
     /// The loads of every particle that the check saw.
@@ -527,7 +531,7 @@ impl Simulation {
 
     /// Slots of the particles at or above their strength, each with its minor principal
     /// direction and largest contact force.
-    pub fn find_breaking(&self) -> Vec<(usize, [f64; 3], f64)> {
+    pub fn find_breaking(&self) -> Vec<Breaking> {
         self.breakage_check().broken
     }
 
@@ -549,7 +553,7 @@ impl Simulation {
         let loads = self.check_loads();
         let p = &self.world.particles;
         let crit = b.criterion;
-        let found: Vec<((usize, [f64; 3], f64), f64)> = (0..p.len())
+        let found: Vec<(Breaking, f64)> = (0..p.len())
             .into_par_iter()
             .filter_map(|i| {
                 if !p.strength[i].is_finite() {
@@ -626,7 +630,7 @@ impl Simulation {
     }
 
     /// Replaces the given particles by their fragments.
-    pub fn break_particles(&mut self, broken: &[(usize, [f64; 3], f64)]) {
+    pub fn break_particles(&mut self, broken: &[Breaking]) {
         let b = self.config.breakage.clone();
         let w = self.weibull.expect("breakage on");
         let seed = self.config.seed;
@@ -675,11 +679,7 @@ impl Simulation {
     /// the sibling releases in progress of their parents ([`inherited_overlaps`]): the
     /// overlap with the parent's sibling (or its fragments) is released over
     /// `breakage.release.steps` with the cap of the parent's release.
-    fn inherited_releases(
-        &self,
-        broken: &[(usize, [f64; 3], f64)],
-        new: &[NewParticle],
-    ) -> Vec<SiblingRelease> {
+    fn inherited_releases(&self, broken: &[Breaking], new: &[NewParticle]) -> Vec<SiblingRelease> {
         let w = &self.world;
         let p = &w.particles;
         if w.release.is_empty() {

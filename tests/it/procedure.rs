@@ -9,16 +9,16 @@ use dembreak::oedometer::{SceneConfig, Simulation};
 
 use crate::common::small_sample;
 
-/// 150 weak grains (F/d^2 strength 5 MPa) in 1 MPa stages: every stage breaks some grains,
-/// and some stage takes several rounds.
+/// 150 weak grains (F/d^2 strength 6 MPa) in 0.5 MPa stages: 19 breakages to 1.5 MPa, in
+/// stages of several rounds (about a second).
 fn weak(max_stress: f64) -> SceneConfig {
     let mut c = small_sample();
     c.breakage.separation_steps = 400;
     c.breakage.release.steps = 200;
-    c.breakage.fmax_strength = 5e6;
-    c.loading.stress_increment = 1.0e6;
+    c.breakage.fmax_strength = 6e6;
+    c.loading.stress_increment = 0.5e6;
     c.stop.max_stress = max_stress;
-    c.stop.max_particles = 1000;
+    c.stop.max_particles = 600;
     c
 }
 
@@ -32,13 +32,17 @@ fn fingerprint(sim: &mut Simulation) -> Vec<(u64, u64, u64)> {
     out
 }
 
-/// The stages of `weak(3 MPa)` as the binaries before `procedure:` existed ran them (commit
-/// a63777b, printed by this test's fingerprint there): the defaults must give them bit for bit.
-const BEFORE_PROCEDURE: [(u64, u64, u64); 3] = [(0, 0, 0); 3];
+/// The stages of `weak(1.5 MPa)` as the binaries before `procedure:` existed ran them (commit
+/// a63777b, this test's fingerprint printed there): the defaults must give them bit for bit.
+const BEFORE_PROCEDURE: [(u64, u64, u64); 3] = [
+    (1, 16000, 4692276456825051571),
+    (11, 21200, 4696807043622472718),
+    (19, 29900, 4699171006481771884),
+];
 
 #[test]
 fn the_default_procedure_runs_the_loop_the_binaries_before_it_ran_bit_for_bit() {
-    let c = weak(3.0e6);
+    let c = weak(1.5e6);
     assert!(c.procedure.is_default());
     let mut sim = Simulation::new(c).unwrap();
     let got = fingerprint(&mut sim);
@@ -49,11 +53,11 @@ fn the_default_procedure_runs_the_loop_the_binaries_before_it_ran_bit_for_bit() 
 
 #[test]
 fn the_record_has_one_row_per_broken_grain_naming_its_fragments_and_what_loaded_it() {
-    let mut sim = Simulation::new(weak(3.0e6)).unwrap();
+    let mut sim = Simulation::new(weak(1.5e6)).unwrap();
     let stages = fingerprint(&mut sim);
     let rec = &sim.breakage;
     assert_eq!(rec.len() as u64, sim.n_broken);
-    assert!(rec.len() >= 5, "only {} breakages", rec.len());
+    assert!(rec.len() >= 10, "only {} breakages", rec.len());
     assert!(
         rec.iter().any(|r| r.round > 0),
         "no stage with a second round"
@@ -131,7 +135,7 @@ fn with_a_fresh_pair(c: SceneConfig) -> (Simulation, [usize; 2]) {
 
 #[test]
 fn excluding_the_sibling_contact_removes_the_artificial_overlap_from_a_fresh_fragment() {
-    let mut c = weak(3.0e6);
+    let mut c = weak(1.5e6);
     c.breakage.release.mode = dembreak::oedometer::config::ReleaseMode::Paper;
     let (mut sim, frags) = with_a_fresh_pair(c);
     for &s in &frags {
@@ -165,7 +169,7 @@ fn excluding_the_sibling_contact_removes_the_artificial_overlap_from_a_fresh_fra
 
 #[test]
 fn a_held_platen_stands_still_and_a_retracting_one_never_advances() {
-    let (mut sim, _) = with_a_fresh_pair(weak(3.0e6));
+    let (mut sim, _) = with_a_fresh_pair(weak(1.5e6));
     let top = |s: &Simulation| s.world.walls[WALL_TOP].offset();
     let z0 = top(&sim);
     sim.platen_steps(200, RoundPlaten::Hold).unwrap();
@@ -213,7 +217,7 @@ fn every_procedure_ends_a_stage_at_its_target_with_nothing_left_to_break() {
             SiblingContact::Exclude,
         ),
     ] {
-        let mut c = weak(3.0e6);
+        let mut c = weak(1.5e6);
         c.procedure.round_platen = platen;
         c.procedure.check = check;
         c.procedure.sibling_contact = sibling;
