@@ -6,7 +6,7 @@
 #
 # Run (resumable):  cargo run --release -- run campaigns/fines-scaling-full.yaml --log
 # Table:            cargo run --release -- summary results/fines-scaling-full --json > results/fines-scaling-full/summary.json
-#                   python3 scripts/speed_vs_error.py results/fines-scaling-full
+#                   scripts/python scripts/studies/speed_vs_error.py results/fines-scaling-full
 name: fines-scaling-full
 base:
   sample:

@@ -7,12 +7,12 @@
 # Numerics of the quick campaign (sized for a shared 2-core machine): density scaling x1000,
 # dt_safety 0.2, equilibrium tolerances 2 %, 200 separation steps. Stop limits: 2500 particles
 # (deterministic) and 240 s of wall clock per simulation (a guard: a run it stops is compared
-# over the stress range it covers; scripts/speed_vs_error.py gives the speed-up to the common
+# over the stress range it covers; scripts/studies/speed_vs_error.py gives the speed-up to the common
 # stress of both runs as well as over the whole runs).
 #
 # Run (resumable):  cargo run --release -- run campaigns/fines-scaling.yaml --log
 # Table:            cargo run --release -- summary results/fines-scaling --json > results/fines-scaling/summary.json
-#                   python3 scripts/speed_vs_error.py results/fines-scaling
+#                   scripts/python scripts/studies/speed_vs_error.py results/fines-scaling
 # The full study without the guards (to 25 MPa, no particle or wall-clock limit short of it):
 # campaigns/fines-scaling-full.yaml, one command, hours per simulation.
 name: fines-scaling

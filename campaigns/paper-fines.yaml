@@ -6,8 +6,8 @@
 # 45 MPa), seeds 1-3. Until the first fragment finer than 0.1 mm appears, each run is bitwise
 # its twin of `paper` (the option costs nothing while it does not act); after it, the pair
 # measures the scaling's error against the seed-to-seed spread of `paper`
-# (scripts/variant_compare.py), which decides whether the study may go to 45 MPa this way.
-#   bash scripts/paper_queue.sh BINARY campaigns/paper-fines.yaml RUN_DIR SIM...
+# (scripts/studies/variant_compare.py), which decides whether the study may go to 45 MPa this way.
+#   bash scripts/paper/paper_queue.sh BINARY campaigns/paper-fines.yaml RUN_DIR SIM...
 name: paper-fines
 base:
   sample:

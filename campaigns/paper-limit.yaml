@@ -11,7 +11,7 @@
 # 0.1 mm appears each run is bitwise its twin of `paper`, and after it the pair measures what
 # the limit changes (against the seed spread of `paper`). The time step then stays at or
 # above that of a 0.099 mm grain, so the study can go on to 45 MPa.
-#   bash scripts/paper_queue.sh BINARY campaigns/paper-limit.yaml RUN_DIR SIM...
+#   bash scripts/paper/paper_queue.sh BINARY campaigns/paper-limit.yaml RUN_DIR SIM...
 name: paper-limit
 base:
   sample:

@@ -15,7 +15,7 @@
 # q seed 2 gave the same HDF5 datasets bit for bit with 0.1 and 1.0, to its end at 22.6 MPa, in
 # 0.53 times the wall time (docs/benchmark.md, "The Verlet skin in late crushing stages").
 # Run one simulation per core with
-#   bash scripts/paper_queue.sh BINARY campaigns/paper-m-sweep.yaml RUN_DIR SIM...
+#   bash scripts/paper/paper_queue.sh BINARY campaigns/paper-m-sweep.yaml RUN_DIR SIM...
 # (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).
 name: paper-m-sweep
 base:

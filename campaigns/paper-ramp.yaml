@@ -5,7 +5,7 @@
 # same scene, numerics and guards as campaigns/paper.yaml. What the release model changes in
 # the paper's conclusions.
 # Run one simulation per core with
-#   bash scripts/paper_queue.sh BINARY campaigns/paper-ramp.yaml RUN_DIR SIM...
+#   bash scripts/paper/paper_queue.sh BINARY campaigns/paper-ramp.yaml RUN_DIR SIM...
 # (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).
 name: paper-ramp
 base:

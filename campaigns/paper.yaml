@@ -10,7 +10,7 @@
 # seed spread). No fines scaling. Guards: 30000 particles; a time step below 5e-8 s (the
 # paper also stopped "when the time step became uneconomical").
 # Expect many hours per simulation on one core. Run one simulation per core with
-#   bash scripts/paper_queue.sh BINARY campaigns/paper.yaml RUN_DIR SIM...
+#   bash scripts/paper/paper_queue.sh BINARY campaigns/paper.yaml RUN_DIR SIM...
 # (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).
 name: paper
 base:

@@ -4,7 +4,7 @@
 # (results/sort-after-breakage/); ten seeds say whether that holds.
 # Run:  dembreak run campaigns/sort-after-breakage-q.yaml --out DIR
 #       dembreak summary DIR --json > DIR/summary.json
-#       scripts/python scripts/speed_vs_error.py DIR --out results/sort-after-breakage-q
+#       scripts/python scripts/studies/speed_vs_error.py DIR --out results/sort-after-breakage-q
 name: sort-after-breakage-q
 base:
   sample:

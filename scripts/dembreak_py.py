@@ -1,9 +1,10 @@
 """What the scripts share: finding a campaign folder's files, reading what dembreak computed
 (root attributes, `dembreak summary DIR --json`), one reader of the resolved configuration,
-and mean +- sample standard deviation.
+the recorded stage nearest a stress, and mean +- sample standard deviation (and its text).
 
-Imported by the scripts of this folder (`from dembreak_py import ...`; a script run as
-`scripts/python scripts/NAME.py` finds it beside itself). Only the standard library here.
+Imported by the scripts (`from dembreak_py import ...`). A script of scripts/ finds it beside
+itself; those of scripts/studies/ and scripts/paper/ put scripts/ on sys.path first. Only the
+standard library here.
 """
 
 import glob
@@ -113,3 +114,20 @@ def mean_sd(xs):
     m = sum(xs) / len(xs)
     sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1)) if len(xs) > 1 else float("nan")
     return m, sd, len(xs)
+
+
+def mean_sd_text(xs, fmt="%.4g", fmt_sd=None):
+    """'mean +- sd (n k)' of the finite values of xs, with the printf formats fmt (mean) and
+    fmt_sd (sd; default fmt); 'mean (n 1)' for one value, '-' for none."""
+    m, sd, n = mean_sd(xs)
+    if not n:
+        return "-"
+    if n == 1:
+        return (fmt % m) + " (n 1)"
+    return (fmt % m) + " +- " + ((fmt_sd or fmt) % sd) + " (n %d)" % n
+
+
+def nearest(values, target):
+    """Index of the value nearest target (the first of equals): the recorded stage of a
+    series whose stress is nearest a given one, both in the same unit."""
+    return min(range(len(values)), key=lambda i: abs(values[i] - target))

@@ -6,7 +6,7 @@
 #
 # Run (resumable):  cargo run --release -- run campaigns/fines-scaling-coarse.yaml --log
 # Table:            cargo run --release -- summary results/fines-scaling-coarse --json > results/fines-scaling-coarse/summary.json
-#                   python3 scripts/speed_vs_error.py results/fines-scaling-coarse
+#                   scripts/python scripts/studies/speed_vs_error.py results/fines-scaling-coarse
 name: fines-scaling-coarse
 base:
   sample:

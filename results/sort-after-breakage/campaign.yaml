@@ -6,7 +6,7 @@
 # whether their differences stay within those between seeds.
 # Run:  dembreak run campaigns/sort-after-breakage.yaml --out DIR
 #       dembreak summary DIR --json > DIR/summary.json
-#       scripts/python scripts/speed_vs_error.py DIR --out results/sort-after-breakage
+#       scripts/python scripts/studies/speed_vs_error.py DIR --out results/sort-after-breakage
 name: sort-after-breakage
 base:
   sample:

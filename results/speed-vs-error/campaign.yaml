@@ -8,7 +8,7 @@
 # over 1000 steps with the force cap at 1x the parent's largest contact force.
 #
 # Run (resumable):  cargo run --release -- run campaigns/speed-vs-error.yaml --log
-# Table and plot:   python3 scripts/speed_vs_error.py results/speed-vs-error
+# Table and plot:   scripts/python scripts/studies/speed_vs_error.py results/speed-vs-error
 name: speed-vs-error
 base:
   sample:

@@ -1,9 +1,9 @@
 # Stage increment against error: the reference of campaigns/speed-vs-error.yaml (0.5 MPa
 # stages) against the paper's 125 kPa, 0.25 MPa and the quick campaign's 1 MPa, three seeds,
-# to 11 MPa. Same reading as speed-vs-error (scripts/speed_vs_error.py).
+# to 11 MPa. Same reading as speed-vs-error (scripts/studies/speed_vs_error.py).
 #
 # Run (resumable):  cargo run --release -- run campaigns/stage-increment.yaml --log
-# Table and plot:   python3 scripts/speed_vs_error.py results/stage-increment
+# Table and plot:   scripts/python scripts/studies/speed_vs_error.py results/stage-increment
 name: stage-increment
 base:
   sample:

@@ -807,8 +807,8 @@ fn a_run_stopped_inside_a_stage_reports_the_stress_it_last_carried_in_equilibriu
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// The seed-to-seed N floor of `scripts/speed_vs_error.py` (`n_common_error`) is taken as a
-/// paired N error is: at the last stage both series recorded, relative to the second. The
+/// The seed-to-seed N floor of `scripts/studies/speed_vs_error.py` (`n_common_error`) is taken
+/// as a paired N error is: at the last stage both series recorded, relative to the second. The
 /// cases are the shapes the paper study's references have: runs of different lengths that end
 /// in or between avalanches (the longer run's last count must be ignored), equal lengths, and
 /// an empty series.
@@ -828,7 +828,7 @@ long = {"n_particles": [857, 900, 1000, 30000]}
 print(n_common_error(short, long), n_common_error(long, short))
 print(n_common_error(long, long), n_common_error({"n_particles": []}, long))
 "#;
-    let scripts = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts");
+    let scripts = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/studies");
     let out = pyenv::python()
         .args(["-c", code])
         .arg(&scripts)

@@ -9,7 +9,7 @@ lower of the two ends, and each run's last stage at equilibrium. Beside them, th
 of the `paper` runs of the same criterion (sample standard deviation of e over the seeds that
 reached that stress), the noise floor a difference is read against.
 
-Usage: scripts/python scripts/twin_compare.py [RUNS_DIR [VARIANT]]   (defaults
+Usage: scripts/python scripts/paper/twin_compare.py [RUNS_DIR [VARIANT]]   (defaults
 results/paper/runs and paper-fines; Markdown on stdout). The seed spread also takes the
 unfinished `paper` runs of RUNS_DIR/../progress/paper/, and a variant run not finished yet is
 read from RUNS_DIR/../progress/VARIANT/, over the stages they completed. Rows short of
@@ -22,6 +22,10 @@ import os
 import sys
 
 import numpy as np
+
+# The shared helpers (scripts/dembreak_py.py) and tools live one folder up.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from dembreak_py import nearest  # noqa: E402
 
 STRESSES = (10, 12.5, 15, 17.5, 20, 25, 30, 35, 40, 45)
 KEYS = ("sigma_v", "void_ratio", "n_particles", "steps", "wall_s")
@@ -40,7 +44,7 @@ def at(run, mpa):
     """e and N at the recorded stage nearest mpa, or None past the run's end."""
     if run["sigma_v"].max() < mpa * 1e6 * 0.99:
         return None
-    i = int(np.argmin(abs(run["sigma_v"] - mpa * 1e6)))
+    i = nearest(run["sigma_v"], mpa * 1e6)
     return run["void_ratio"][i], int(run["n_particles"][i])
 
 

@@ -3,12 +3,17 @@
 committed x1000 runs of the same seeds, from their compact records (scripts/compact.py): e and
 N at the recorded stage nearest each stress, and the steps each run took to a common stress.
 
-Usage: scripts/python scripts/density_compare.py   (from the repository root; Markdown on stdout)
+Usage: scripts/python scripts/studies/density_compare.py   (from the repository root; Markdown on stdout)
 """
 import json
 import os
+import sys
 
 import numpy as np
+
+# The shared helpers (scripts/dembreak_py.py) and tools live one folder up.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from dembreak_py import nearest  # noqa: E402
 
 SEEDS = [1, 3]
 X1000 = "results/paper/runs/paper/q-m3.3-s{}.run.json"
@@ -21,7 +26,7 @@ def load(path):
 
 
 def at(run, mpa):
-    i = int(np.argmin(abs(run["sigma_v"] - mpa * 1e6)))
+    i = nearest(run["sigma_v"], mpa * 1e6)
     return run["void_ratio"][i], run["n_particles"][i]
 
 

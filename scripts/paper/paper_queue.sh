@@ -6,9 +6,9 @@
 # a simulation whose summary results/paper/runs/<campaign name>/<sim>.json is already
 # committed (on a fresh machine whose run folder is gone; PAPER_QUEUE_RERUN=1 runs it again).
 #
-#   bash scripts/paper_queue.sh BINARY CAMPAIGN.yaml RUN_DIR SIM...
+#   bash scripts/paper/paper_queue.sh BINARY CAMPAIGN.yaml RUN_DIR SIM...
 #
-# BINARY    a copy of the dembreak binary of a named commit (e.g. /work/bin/dembreak-<commit>),
+# BINARY    a copy of the dembreak binary of a named commit (e.g. dembreak-<commit>),
 #           so that work on the code does not change a study half-way
 # RUN_DIR   the campaign's output folder (HDF5 files, checkpoints, logs; not committed)
 # SIM       simulation names as `dembreak validate CAMPAIGN.yaml` lists them
@@ -24,7 +24,7 @@
 set -euo pipefail
 [ $# -ge 4 ] || { echo "usage: $0 BINARY CAMPAIGN.yaml RUN_DIR SIM..." >&2; exit 2; }
 bin=$(realpath "$1"); campaign=$2; dir=$3; shift 3
-repo=$(cd "$(dirname "$0")/.." && pwd)
+repo=$(cd "$(dirname "$0")/../.." && pwd)
 name=$(sed -n 's/^name: *//p' "$campaign" | head -1)
 out="$repo/results/paper/runs/$name"
 mkdir -p "$dir" "$out"

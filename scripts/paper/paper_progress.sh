@@ -5,13 +5,13 @@
 # results/paper/progress/<campaign name>/: <sim>.json (`dembreak summary --json` of its file
 # as it stands, status "running" or "interrupted") and <sim>.run.json (scripts/compact.py).
 # Removes the progress files of simulations that have ended (their final summaries are in
-# results/paper/runs/, written by scripts/paper_queue.sh).
+# results/paper/runs/, written by scripts/paper/paper_queue.sh).
 #
-#   bash scripts/paper_progress.sh BINARY RUN_DIR
+#   bash scripts/paper/paper_progress.sh BINARY RUN_DIR
 set -euo pipefail
 [ $# -eq 2 ] || { echo "usage: $0 BINARY RUN_DIR" >&2; exit 2; }
 bin=$(realpath "$1"); dir=$2
-repo=$(cd "$(dirname "$0")/.." && pwd)
+repo=$(cd "$(dirname "$0")/../.." && pwd)
 name=$(sed -n 's/^name: *//p' "$dir/campaign.yaml" | head -1)
 out="$repo/results/paper/progress/$name"
 mkdir -p "$out"

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Two variants of a campaign side by side, per criterion, mean and spread over seeds.
 
-Usage: scripts/python scripts/variant_compare.py DIR VARIANT_A VARIANT_B [--at 5,10,15]
+Usage: scripts/python scripts/studies/variant_compare.py DIR VARIANT_A VARIANT_B [--at 5,10,15]
 
 Reads DIR/<criterion>-m<m>-s<seed>-<variant>.h5 (the names a campaign with `variants:` gives)
 and DIR/summary.json (`dembreak summary DIR --json`, for the yield and D). For each criterion
@@ -18,16 +18,9 @@ import sys
 import h5py
 import numpy as np
 
-from dembreak_py import attr, by_name, h5_files, mean_sd, read_summary_json
-
-
-def ms(values, fmt):
-    m, sd, n = mean_sd(values)
-    if not n:
-        return "-"
-    if n == 1:
-        return (fmt % m) + " (n 1)"
-    return (fmt % m) + " +- " + (fmt % sd) + " (n %d)" % n
+# The shared helpers (scripts/dembreak_py.py) and tools live one folder up.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from dembreak_py import attr, by_name, h5_files, mean_sd_text, nearest, read_summary_json  # noqa: E402
 
 
 def main(argv):
@@ -55,7 +48,7 @@ def main(argv):
             nb = np.diff(np.concatenate([[0], s["n_broken"][:]]))
             r = {"status": str(attr(h, "stop_reason"))}
         for x in at:
-            k = int(np.argmin(np.abs(sig - x))) if len(sig) else None
+            k = nearest(sig, x) if len(sig) else None
             ok = k is not None and abs(sig[k] - x) <= 0.2
             r["e%g" % x] = float(e[k]) if ok else None
             r["n%g" % x] = float(n[k]) if ok else None
@@ -74,7 +67,7 @@ def main(argv):
     print("| criterion | variant | " + " | ".join(heads) + " |")
     print("|---" * (len(heads) + 2) + "|")
     for (crit, var), rs in sorted(rows.items()):
-        cells = [ms([r[c] for r in rs], fm) for c, fm in zip(cols, fmts)]
+        cells = [mean_sd_text([r[c] for r in rs], fm) for c, fm in zip(cols, fmts)]
         print("| %s | %s | " % (crit, var) + " | ".join(cells) + " |")
     print()
     print("Stop reasons: " + "; ".join("%s-%s: %s" % (c, v, ", ".join(r["status"] for r in rs))

@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """The paper study's table and Weibull-modulus sweep, from the committed per-run summaries.
 
-Usage: paper_study.py RESULTS_DIR        (e.g. results/paper)
+Usage: scripts/python scripts/paper/paper_study.py RESULTS_DIR        (e.g. results/paper)
 
 Reads RESULTS_DIR/runs/<campaign>/<sim>.json (`dembreak summary --json` of each finished
-simulation, written by scripts/paper_queue.sh) and, for the fines of p, <sim>.run.json
+simulation, written by scripts/paper/paper_queue.sh) and, for the fines of p, <sim>.run.json
 (scripts/compact.py). Computes nothing the summaries hold: it groups, averages over seeds
 and fits the sweep. Writes into RESULTS_DIR:
 
@@ -30,13 +30,15 @@ import math
 import os
 import sys
 
-from dembreak_py import mean_sd, read_summary_json
+# The shared helpers (scripts/dembreak_py.py) and tools live one folder up.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from dembreak_py import mean_sd_text, read_summary_json  # noqa: E402
 
 CRITERIA = ["q", "fmax", "sigma1", "p"]
 # The study's campaigns (results/paper/runs/<campaign>/), in the order the run table lists them.
 CAMPAIGNS = ["paper", "paper-ramp", "paper-fines", "paper-limit", "paper-m-sweep",
              "paper-fines-sweep"]
-# The paper's reported values (docs: ../shared/reference/physics.md, section 3), as text.
+# The paper's reported values (de Bono & McDowell 2016, section 3), as text.
 PAPER = {
     "yield stress (MPa)": {"q": "~11", "fmax": "between", "sigma1": "between", "p": "~5"},
     "normalised particle stress at yield": {c: "~0.3" for c in CRITERIA},
@@ -136,12 +138,7 @@ def stats(vals):
     text = [v for v in vals if isinstance(v, str)]
     if text:
         return "; ".join(text)
-    m, sd, n = mean_sd(nums)
-    if not n:
-        return "-"
-    if n == 1:
-        return "%.4g (n 1)" % m
-    return "%.4g +- %.2g (n %d)" % (m, sd, n)
+    return mean_sd_text(nums, "%.4g", "%.2g")
 
 
 # The table's columns per criterion after the paper's value: (campaign, heading, key in
@@ -205,7 +202,7 @@ def run_table(results):
 
 
 def particle_steps(s):
-    """Sum over stages of N_stage x the stage's steps (as scripts/speed_vs_error.py counts
+    """Sum over stages of N_stage x the stage's steps (as scripts/studies/speed_vs_error.py counts
     the cost), from the compact record; None without one."""
     ser = series(s)
     if ser is None:
@@ -280,7 +277,7 @@ def sweep(results):
 def main(results):
     rows, data, stops = table(results)
     with open(os.path.join(results, "table.md"), "w") as f:
-        f.write("# The paper's measures against dembreak's (scripts/paper_study.py)\n\n")
+        f.write("# The paper's measures against dembreak's (scripts/paper/paper_study.py)\n\n")
         f.write("\n".join(rows) + "\n\n## Runs\n\n")
         f.write("\n".join(stops) + "\n")
     pts, x, y, fit = sweep(results)

@@ -2,16 +2,16 @@
 """Speed against error for a campaign of one-at-a-time variants (campaigns/speed-vs-error.yaml,
 campaigns/fines-scaling.yaml).
 
-Usage: python3 scripts/speed_vs_error.py DIR [--reference ref] [--reference-from REFDIR]
-                                          [--out OUT]
+Usage: scripts/python scripts/studies/speed_vs_error.py DIR [--reference ref]
+                                          [--reference-from REFDIR] [--out OUT]
 
 A campaign of several criteria gets one set of tables per criterion (variants are compared
 with the reference of the same criterion and seed); the plot shows the first criterion.
 
 Reads DIR/manifest.json, DIR/summary.json (written by `dembreak summary DIR --json`) and the
 /series of every DIR/<name>.h5. A DIR without manifest.json is a folder of committed records
-(as scripts/paper_queue.sh writes them under results/paper/runs/<campaign>/): per simulation
-<name>.json (`dembreak summary --json` of its file) and <name>.run.json (scripts/compact.py),
+(as scripts/paper/paper_queue.sh writes them under results/paper/runs/<campaign>/): per
+simulation <name>.json (`dembreak summary --json` of its file) and <name>.run.json (scripts/compact.py),
 the variant read from the name, `<criterion>-m<modulus>-s<seed>-<variant>`.
 --reference-from REFDIR takes the reference runs from such a folder of another campaign (the
 simulations without a variant label, e.g. results/paper/runs/paper): every seed of the criteria
@@ -73,8 +73,10 @@ import sys
 import h5py
 import numpy as np
 
-from dembreak_py import finite, mean_sd
-from figures import load
+# The shared helpers (scripts/dembreak_py.py) and tools live one folder up.
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from dembreak_py import finite, mean_sd  # noqa: E402
+from figures import load  # noqa: E402
 
 
 def series(path):
@@ -542,8 +544,8 @@ def analyse(runs, variants, reference, name, crit, several):
         f"Reference: `{reference}`; seeds {', '.join(str(s) for s in seeds)}; "
         f"{len(ref_done)} reference runs finished. Each error is the mean over the seeds of "
         "the variant against the reference of the same seed (definitions: "
-        "scripts/speed_vs_error.py). `*` marks the Pareto front (speed-up by cost against "
-        "the worst seed's e error).",
+        "scripts/studies/speed_vs_error.py). `*` marks the Pareto front (speed-up by cost "
+        "against the worst seed's e error).",
         "",
         "### Paired errors (variant against the reference of the same seed, mean over seeds)",
         "",
