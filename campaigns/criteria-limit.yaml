@@ -2,7 +2,8 @@
 # smaller than 0.1 mm (1/20 of the 2 mm grains) do not break again, which bounds the time step
 # at that of a 0.1 mm grain (the paper stopped its p run at 17 MPa when the time step became
 # too small). Everything else is criteria.yaml's; the runs are identical to criteria.yaml's
-# until the first fragment under 0.1 mm appears. Results: results/criteria-limit/
+# until the first fragment under 0.1 mm appears. Results (archived, made with
+# old measures): results/archive/criteria-limit/
 # max_particles was 60000 when the runs started; it was raised with `run ... --extend` to
 # 150000 when the p run passed 47 000 particles in an avalanche at 19.1 MPa, and to 400000
 # at 89 000 particles in the next one, at 20.9 MPa.

@@ -5,7 +5,7 @@
 #   cargo run --release -- run campaigns/criteria.yaml --log
 # max_particles was 30000 for the first runs (made before the inherited-release fix), which
 # were extended to 60000 with `run ... --extend` when their p run passed 20 000 particles at
-# 15 MPa; the runs of results/criteria started with 60000.
+# 15 MPa; the runs of results/archive/criteria started with 60000.
 name: criteria
 base:
   breakage:
