@@ -4,7 +4,7 @@
 # breakage is checked again. The release-modes scene and numerics (857 grains, 125 kPa stages,
 # density x1000, 2 % tolerances), the paper's release, q, seed 1, with 2000 separation steps;
 # its 200-step twin is `q-m3.3-s1-paper` of campaigns/release-modes.yaml (same scene otherwise).
-# Run: dembreak run campaigns/paper-separation.yaml --out /work/runs/paper-separation --log --threads 1
+# Run: dembreak run campaigns/paper-separation.yaml --out runs/paper-separation --log --threads 1
 name: paper-separation
 base:
   sample:

@@ -93,10 +93,6 @@ dembreak=$root/target/release/dembreak
 mkdir -p "$work" "$out"
 work=$(cd "$work" && pwd)
 packings=$root/data/packings
-if [ ! -e "$packings/dense857.xyzr" ] && [ -e ../shared/peers/common/dense857.xyzr ]; then
-    say "data/packings missing: falling back to ../shared/peers/common (the same packings)"
-    packings=$(cd ../shared/peers/common && pwd)
-fi
 for n in $ns; do
     scripts/python scripts/peers/make_inputs.py "$n" "$work" "$packings" >&2 \
         || die "make_inputs.py $n failed"

@@ -35,7 +35,7 @@ if [ ! -x "$BIN" ]; then
   say "building $BIN"
   cargo build --release -q
 fi
-W=$(mktemp -d /tmp/dembreak-slurm.XXXXXX)
+W=$(mktemp -d -t dembreak-slurm.XXXXXX)
 PIDS=()
 cleanup() {
   for p in "${PIDS[@]}"; do kill "$p" 2>/dev/null || true; done

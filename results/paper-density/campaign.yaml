@@ -3,7 +3,7 @@
 # twice its yield of 8.6 MPa), against the committed x1000 runs
 # (results/paper/runs/paper/q-m3.3-s1.*). Everything else is paper.yaml's. One seed: the seed
 # spread of the x1000 runs is the noise floor. Guard: 1500 s of wall clock.
-#   dembreak run campaigns/paper-density.yaml --out /work/runs/paper-density --threads 1 --log
+#   dembreak run campaigns/paper-density.yaml --out runs/paper-density --threads 1 --log
 name: paper-density
 base:
   sample:

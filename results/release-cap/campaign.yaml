@@ -5,7 +5,7 @@
 # release-modes scene and numerics (857 grains, 125 kPa stages, density x1000, 2 %
 # tolerances, 200 separation steps), the ramp release, q and Fmax/d^2, seeds 1-3, to 20 MPa.
 # The `force` runs are the `ramp` runs of campaigns/release-modes.yaml (same scene).
-# Run: dembreak run campaigns/release-cap.yaml --out /work/runs/release-cap --log
+# Run: dembreak run campaigns/release-cap.yaml --out runs/release-cap --log
 name: release-cap
 base:
   sample:

@@ -21,7 +21,9 @@ mkdir -p "$out"
             [ -f "$dir/$sim.h5" ] || continue
             one=$(mktemp -d)
             ln -s "$(realpath "$dir/$sim.h5")" "$one/$sim.h5"
-            "$bin" summary "$one" --json >"$out/$sim.json.tmp" && mv "$out/$sim.json.tmp" "$out/$sim.json"
+            # The file field names the HDF5 file alone: its folder is a temporary one.
+            "$bin" summary "$one" --json | sed -E 's#^( *"file": ")[^"]*/#\1#' >"$out/$sim.json.tmp" \
+                && mv "$out/$sim.json.tmp" "$out/$sim.json"
             "$repo/scripts/python" "$repo/scripts/compact.py" "$dir/$sim.h5" "$out/$sim.run.json"
             rm -rf "$one"
             echo "$sim: $state"

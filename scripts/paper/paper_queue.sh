@@ -44,7 +44,8 @@ for sim in "$@"; do
     esac
     one=$(mktemp -d)
     ln -s "$(realpath "$dir/$sim.h5")" "$one/$sim.h5"
-    "$bin" summary "$one" --json >"$out/$sim.json.tmp"
+    # The file field names the HDF5 file alone: its folder was a temporary one.
+    "$bin" summary "$one" --json | sed -E 's#^( *"file": ")[^"]*/#\1#' >"$out/$sim.json.tmp"
     mv "$out/$sim.json.tmp" "$out/$sim.json"
     "$repo/scripts/python" "$repo/scripts/compact.py" "$dir/$sim.h5" "$out/$sim.run.json"
     echo "$(basename "$bin")" >"$out/$sim.binary"

@@ -16,6 +16,7 @@ Throughput = N x timed steps / wall seconds of the timed phase alone: dembreak's
 End stress = top-platen force / (pi Rc^2) after the timed phase, Pa, compression positive.
 """
 import json
+import os
 import re
 import statistics
 import sys
@@ -39,7 +40,10 @@ def read_time(path):
 def parse(code, n, rnd, log, timefile):
     text = open(log, errors="replace").read()
     real, cpu = read_time(timefile)
-    rec = {"code": code, "n": n, "round": rnd, "log": log,
+    # The log's path as the repository names it (the script runs from the root), so that the
+    # committed raw.json names no folder of the machine that ran it.
+    rel = os.path.relpath(log)
+    rec = {"code": code, "n": n, "round": rnd, "log": log if rel.startswith("..") else rel,
            "process_wall_s": real, "process_cpu_s": cpu,
            "process_cpu_share": cpu / real if real > 0 else None}
     if code == "dembreak":
