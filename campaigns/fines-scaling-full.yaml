@@ -4,9 +4,10 @@
 # simulation on one core (the reference's time step falls with the fines; the criteria
 # campaign's p run without fines scaling fell to 2.07e-8 s at 12 MPa with density x100).
 #
-# Run (resumable):  cargo run --release -- run campaigns/fines-scaling-full.yaml --log
-# Table:            cargo run --release -- summary results/fines-scaling-full --json > results/fines-scaling-full/summary.json
-#                   scripts/python scripts/studies/speed_vs_error.py results/fines-scaling-full
+# Run (resumable):  cargo run --release -- run campaigns/fines-scaling-full.yaml --log        # into runs/fines-scaling-full/
+# Table:            cargo run --release -- summary runs/fines-scaling-full --json > runs/fines-scaling-full/summary.json
+#                   scripts/python scripts/studies/speed_vs_error.py runs/fines-scaling-full --out results/fines-scaling-full
+#                   cp runs/fines-scaling-full/campaign.yaml runs/fines-scaling-full/manifest.json runs/fines-scaling-full/summary.json results/fines-scaling-full/
 name: fines-scaling-full
 base:
   sample:

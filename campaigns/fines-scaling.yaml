@@ -10,9 +10,10 @@
 # over the stress range it covers; scripts/studies/speed_vs_error.py gives the speed-up to the common
 # stress of both runs as well as over the whole runs).
 #
-# Run (resumable):  cargo run --release -- run campaigns/fines-scaling.yaml --log
-# Table:            cargo run --release -- summary results/fines-scaling --json > results/fines-scaling/summary.json
-#                   scripts/python scripts/studies/speed_vs_error.py results/fines-scaling
+# Run (resumable):  cargo run --release -- run campaigns/fines-scaling.yaml --log        # into runs/fines-scaling/
+# Table:            cargo run --release -- summary runs/fines-scaling --json > runs/fines-scaling/summary.json
+#                   scripts/python scripts/studies/speed_vs_error.py runs/fines-scaling --out results/archive/fines-scaling
+#                   cp runs/fines-scaling/campaign.yaml runs/fines-scaling/manifest.json runs/fines-scaling/summary.json results/archive/fines-scaling/
 # The full study without the guards (to 25 MPa, no particle or wall-clock limit short of it):
 # campaigns/fines-scaling-full.yaml, one command, hours per simulation.
 name: fines-scaling

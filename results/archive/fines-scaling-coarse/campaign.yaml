@@ -4,9 +4,10 @@
 # fragments of 0.79 mm and below (generation 4 on) and doubles the time step once 0.5 mm
 # fragments appear. Same scene, numerics and limits; criterion p, three seeds.
 #
-# Run (resumable):  cargo run --release -- run campaigns/fines-scaling-coarse.yaml --log
-# Table:            cargo run --release -- summary results/fines-scaling-coarse --json > results/fines-scaling-coarse/summary.json
-#                   scripts/python scripts/studies/speed_vs_error.py results/fines-scaling-coarse
+# Run (resumable):  cargo run --release -- run campaigns/fines-scaling-coarse.yaml --log        # into runs/fines-scaling-coarse/
+# Table:            cargo run --release -- summary runs/fines-scaling-coarse --json > runs/fines-scaling-coarse/summary.json
+#                   scripts/python scripts/studies/speed_vs_error.py runs/fines-scaling-coarse --out results/archive/fines-scaling-coarse
+#                   cp runs/fines-scaling-coarse/campaign.yaml runs/fines-scaling-coarse/manifest.json runs/fines-scaling-coarse/summary.json results/archive/fines-scaling-coarse/
 name: fines-scaling-coarse
 base:
   sample:
