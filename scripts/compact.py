@@ -4,8 +4,9 @@
 Usage: compact.py FILE.h5 OUT.run.json
 
 Writes what scripts/figures.py draws (its `load`): the root attributes it uses, every /series
-column, and per snapshot its stress, void ratio, size-class table (/snapshots/*/sizes) and
-mean characteristic stress. No per-particle or per-contact array is kept. figures.py reads
+column, and per snapshot its stress, void ratio and size-class table (/snapshots/*/sizes).
+No per-particle or per-contact array is kept; the per-snapshot measures are those of the
+run's `dembreak summary --json`, kept beside the record. figures.py reads
 OUT.run.json wherever the HDF5 file is absent.
 """
 
@@ -33,7 +34,6 @@ def main(src, dst):
     sim["series"] = {k: plain(v) for k, v in sim["series"].items()}
     for q in sim["snaps"]:
         q["sizes"] = {k: plain(v) for k, v in q["sizes"].items()}
-        q["mean_cs"] = plain(q["mean_cs"])
     tmp = dst + ".tmp"
     with open(tmp, "w") as f:
         json.dump(sim, f, separators=(",", ":"))

@@ -56,7 +56,6 @@ def load(path):
         sim["series"] = {k: arr(v) for k, v in sim["series"].items()}
         for q in sim["snaps"]:
             q["sizes"] = {k: arr(v).astype(float) for k, v in q["sizes"].items()}
-            q["mean_cs"] = np.nan if q["mean_cs"] is None else q["mean_cs"]
             q["sizes"]["count"] = q["sizes"]["count"].astype(np.uint64)
         return sim
     with h5py.File(path, "r") as f:
@@ -72,13 +71,11 @@ def load(path):
         sim["d0"] = config_value(cfg, "diameter", 2e-3)
         for key in sorted(f["snapshots"]):
             g = f["snapshots"][key]
-            cs = g["particles/char_stress"][:]
             sim["snaps"].append(
                 {
                     "sigma": float(g.attrs["sigma_v"]),
                     "e": float(g.attrs["void_ratio"]),
                     "sizes": {k: g["sizes"][k][:] for k in g["sizes"]},
-                    "mean_cs": float(np.mean(cs)) if len(cs) else float("nan"),
                 }
             )
     return sim
@@ -112,6 +109,15 @@ def fractal_line(fit):
         return None
     return (fit["fractal_d_min_m"], fit["fractal_d_max_m"], fit["fractal_intercept"],
             fit["fractal_dimension"])
+
+
+def cs_normalised(sim, sigma):
+    """The summary's mean characteristic stress / initial strength of the snapshot of run sim
+    recorded at stress sigma (Pa); NaN where the summary has none."""
+    for k, v in sim["cs_norm"].items():
+        if abs(k - sigma) <= 1e-9 * max(abs(sigma), 1.0):
+            return float("nan") if v is None else v
+    return float("nan")
 
 
 def seedless(name):
@@ -172,6 +178,10 @@ def main(src, out=None):
         law = o.get("ncl_law_slope")
         s["b"] = 1.0 / (2.0 * law) if law else 0.0
         s["n0"] = float(o.get("n_particles_initial") or "nan")
+        # Per snapshot, by its stress: the mean characteristic stress over the initial
+        # strength (`snapshots[].mean_char_stress_normalised`).
+        s["cs_norm"] = {q["sigma_v_pa"]: q.get("mean_char_stress_normalised")
+                        for q in o.get("snapshots") or []}
 
     # Fig. 1: log e vs log sigma_v with the compression law's slope.
     fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -218,7 +228,7 @@ def main(src, out=None):
     # Fig. 3: e and particle count vs normalised mean characteristic stress.
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     for s in sims:
-        x = [q["mean_cs"] / s["strength0"] for q in s["snaps"]]
+        x = [cs_normalised(s, q["sigma"]) for q in s["snaps"]]
         a.plot(x, [q["e"] for q in s["snaps"]], "o-", ms=3, label=s["name"])
         b.plot(x, [q["sizes"]["count"].sum() for q in s["snaps"]], "o-", ms=3, label=s["name"])
     for ax, yl in ((a, "void ratio e (-)"), (b, "number of particles (-)")):
