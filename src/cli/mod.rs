@@ -40,7 +40,7 @@ pub enum Command {
     Run {
         /// Campaign YAML file.
         file: PathBuf,
-        /// Output folder [default: results/<campaign name>].
+        /// Output folder [default: runs/<campaign name>].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads in all [default: all cores].
