@@ -10,7 +10,7 @@ use super::trace::{breakage_trace, BreakageTrace};
 use crate::breakage::{Criterion, WeibullStrength};
 use crate::error::Error;
 use crate::io::{read_breakage, read_header, read_series, read_snapshot, SeriesRow, Snapshot};
-use crate::oedometer::SceneConfig;
+use crate::oedometer::{SceneConfig, StopReason};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -170,6 +170,11 @@ pub struct SimulationSummary {
     pub n_broken: Option<u64>,
     /// Root attribute `stop_reason`.
     pub stop_reason: Option<String>,
+    /// False when the run ended on the wall-clock guard (`stop_reason` `wall_clock`,
+    /// `stop.wall_clock_s`): where it stopped then depends on the machine's speed and load,
+    /// so its end values (final stress, N, NCL, D) are not comparable with another run's;
+    /// such runs are left out of the groups' means. True for every other file analysed.
+    pub comparable: bool,
     /// Wall-clock time at the last stage, s.
     pub wall_s: Option<f64>,
     /// Metrics of every snapshot (evolution with stress).
@@ -372,6 +377,14 @@ fn fill_run(out: &mut SimulationSummary, header: &crate::io::FileHeader) -> Scen
     out.seed = Some(info.seed);
     out.weibull_modulus = Some(info.weibull_modulus);
     out.stop_reason = Some(header.stop_reason.clone());
+    out.comparable = header.stop_reason != StopReason::WallClock.name();
+    if !out.comparable {
+        out.notes.push(
+            "ended on the wall-clock guard (stop.wall_clock_s): its end depends on the machine's \
+             speed, not comparable with other runs (left out of the groups)"
+                .into(),
+        );
+    }
     let (cfg, parsed) = scene_config(
         &info.config_yaml,
         &info.criterion,
@@ -623,10 +636,11 @@ pub fn summarize_dir(dir: &Path) -> Result<Vec<SimulationSummary>, Error> {
 /// Groups of two or more simulations that share every setting but the seed (same
 /// configuration apart from `seed`; for files whose configuration does not parse: same name
 /// without `-s<seed>`, criterion and modulus), with the mean and spread of
-/// [`GROUP_METRICS`]. Failed files (with `error`) are left out.
+/// [`GROUP_METRICS`]. Failed files (with `error`) and runs that are not
+/// [`SimulationSummary::comparable`] are left out.
 pub fn group_summaries(sims: &[SimulationSummary]) -> Vec<GroupSummary> {
     let mut groups: BTreeMap<String, Vec<&SimulationSummary>> = BTreeMap::new();
-    for s in sims.iter().filter(|s| s.error.is_none()) {
+    for s in sims.iter().filter(|s| s.error.is_none() && s.comparable) {
         groups.entry(s.settings_key.clone()).or_default().push(s);
     }
     let mut out: Vec<GroupSummary> = groups

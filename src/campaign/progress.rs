@@ -1,7 +1,7 @@
 //! Progress reporting of running simulations: terminal progress bars (indicatif), plain log
 //! lines (one per event, flushed; for logs and pipes), or nothing.
 
-use crate::oedometer::{Simulation, StageRecord};
+use crate::oedometer::{Simulation, StageRecord, StopReason};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::collections::HashMap;
 use std::io::Write;
@@ -119,6 +119,10 @@ fn outcome_text(o: &Outcome, last: Option<&StageRecord>) -> String {
         })
         .unwrap_or_default();
     match o {
+        Outcome::Done(reason) if reason == StopReason::WallClock.name() => format!(
+            "stopped by the wall-clock guard (stop.wall_clock_s): where it ended depends on the \
+             machine's speed, not comparable with other runs{tail}"
+        ),
         Outcome::Done(reason) => format!("done ({reason}){tail}"),
         Outcome::Failed(m) => format!("FAILED: {m}{tail}"),
         Outcome::Error(m) => format!("ERROR (resumable): {m}"),

@@ -369,10 +369,21 @@ fn population(sigma: f64, sigma_y: f64, n0: usize) -> Vec<u32> {
 /// snapshots every 1 MPa with the [`population`] and characteristic stresses
 /// 0.3 sigma0 (sigma / sigma_y) (d0 / d).
 fn write_synthetic(dir: &Path, criterion: Criterion, seed: u64, sigma_y: f64) -> Synthetic {
-    write_synthetic_stopped(dir, criterion, seed, sigma_y, false)
+    write_synthetic_stopped(dir, criterion, seed, sigma_y, End::MaxStress)
 }
 
-/// [`write_synthetic`], and with `cut` one more row as a guard leaves it when it stops a run
+/// How a synthetic run ends.
+#[derive(Clone, Copy, PartialEq)]
+enum End {
+    /// At its last stage, on `stop.max_stress`.
+    MaxStress,
+    /// Inside a stage, in the middle of an avalanche, on the time-step guard.
+    Cut,
+    /// At its last stage, on the wall-clock guard (`stop.wall_clock_s`).
+    WallClock,
+}
+
+/// [`write_synthetic`], and with [`End::Cut`] one more row as a guard leaves it when it stops a run
 /// inside a stage in the middle of an avalanche: short of equilibrium, its stress 1.4 times
 /// the last stage's (the fragments' release pushing on the platen), e 0.004 higher, 361 more
 /// particles (the shape of the paper study's q seed 3: 21.2 MPa in equilibrium, 29.8 recorded).
@@ -381,7 +392,7 @@ fn write_synthetic_stopped(
     criterion: Criterion,
     seed: u64,
     sigma_y: f64,
-    cut: bool,
+    end: End,
 ) -> Synthetic {
     let mut cfg = SceneConfig {
         seed,
@@ -457,7 +468,7 @@ fn write_synthetic_stopped(
             snap_index += 1;
         }
     }
-    let stop = if cut {
+    let stop = if end == End::Cut {
         let last = *rows.last().unwrap();
         rows.push(SeriesRow {
             sigma_v: 1.4 * last.sigma_v,
@@ -471,6 +482,8 @@ fn write_synthetic_stopped(
             ..last
         });
         "min_time_step"
+    } else if end == End::WallClock {
+        "wall_clock"
     } else {
         "max_stress"
     };
@@ -750,10 +763,10 @@ fn figures_script_writes_every_png() {
 fn a_run_stopped_inside_a_stage_reports_the_stress_it_last_carried_in_equilibrium() {
     let _g = serial();
     let dir = scratch("stopped");
-    let whole = write_synthetic_stopped(&dir, Criterion::Q, 1, 8.3e6, false);
+    let whole = write_synthetic_stopped(&dir, Criterion::Q, 1, 8.3e6, End::MaxStress);
     let cut_dir = dir.join("cut");
     std::fs::create_dir_all(&cut_dir).unwrap();
-    let cut = write_synthetic_stopped(&cut_dir, Criterion::Q, 1, 8.3e6, true);
+    let cut = write_synthetic_stopped(&cut_dir, Criterion::Q, 1, 8.3e6, End::Cut);
     let one = |d: &Path| -> serde_json::Value {
         let v: serde_json::Value = serde_json::from_str(&summary_main(d, true).unwrap()).unwrap();
         v.as_array().unwrap()[0].clone()
@@ -804,6 +817,41 @@ fn a_run_stopped_inside_a_stage_reports_the_stress_it_last_carried_in_equilibriu
     let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
     assert_eq!(col("sigma_end_MPa"), "28.00");
     assert_eq!(col("sigma_eq_MPa"), "20.00");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A run ended by the wall-clock guard stopped where the machine's speed put it: the summary
+/// says it is not comparable and leaves it out of its seeds' group, whose mean is then that of
+/// the runs that ended on their own limits.
+#[test]
+fn a_run_ended_by_the_wall_clock_is_not_comparable_and_stays_out_of_its_group() {
+    let _g = serial();
+    let dir = scratch("wall-clock");
+    write_synthetic(&dir, Criterion::Q, 1, 8.3e6);
+    write_synthetic(&dir, Criterion::Q, 2, 9.4e6);
+    let late = write_synthetic_stopped(&dir, Criterion::Q, 3, 12.0e6, End::WallClock);
+    let v: serde_json::Value = serde_json::from_str(&summary_main(&dir, true).unwrap()).unwrap();
+    let items = v.as_array().unwrap();
+    let sim = |name: &str| items.iter().find(|o| o["name"] == name).unwrap();
+    for s in 1..=2 {
+        assert_eq!(sim(&format!("q-m3.3-s{s}"))["comparable"], true);
+    }
+    let o = sim(&late.name);
+    assert_eq!(o["comparable"], false, "{o}");
+    assert_eq!(o["stop_reason"], "wall_clock");
+    let notes = o["notes"].to_string();
+    assert!(notes.contains("wall-clock guard"), "{notes}");
+    let g = items.iter().find(|o| o["group"] == true).unwrap();
+    assert_eq!(g["n_simulations"], 2, "{g}");
+    let members: Vec<&str> = g["members"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap())
+        .collect();
+    assert!(!members.contains(&late.name.as_str()), "{members:?}");
+    let mean = g["mean"]["yield_stress_pa"].as_f64().unwrap();
+    assert!((mean - 8.85e6).abs() / 8.85e6 < 1e-3, "{mean}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
