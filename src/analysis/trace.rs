@@ -34,6 +34,31 @@ pub struct PartnerShares {
     pub none: f64,
 }
 
+/// The breakages of one generation (grains of one size: generation g of the paper's
+/// equal-halves split has diameter d0 2^(-g/3)).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct GenerationTrace {
+    /// The generation (0: an original grain).
+    pub generation: u32,
+    /// Rows of that generation.
+    pub n: usize,
+    /// Median diameter of its broken grains, m.
+    pub diameter_m: f64,
+    /// What loaded them.
+    pub partner: PartnerShares,
+    /// Rows whose birth is in the record.
+    pub n_with_birth: usize,
+    /// Share of those that broke at the very next check after their birth (same stage, one
+    /// round later); `None` for generation 0 or without births.
+    pub next_round_share: Option<f64>,
+    /// Share of those that broke in the stage they were born in.
+    pub same_stage_share: Option<f64>,
+    /// Median characteristic stress over strength at the check (>= 1).
+    pub char_over_strength_median: f64,
+    /// Mean coordination as their check counted it.
+    pub coordination_mean: f64,
+}
+
 /// The trace measures of one record. Shares are in [0, 1]; `None` where no row qualifies.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct BreakageTrace {
@@ -81,6 +106,8 @@ pub struct BreakageTrace {
     pub fine_strength_median_pa: Option<f64>,
     /// Mean coordination of the fine grains that broke, as their check counted it.
     pub fine_coordination_mean: Option<f64>,
+    /// The same measures per generation, in increasing generation (those with rows only).
+    pub by_generation: Vec<GenerationTrace>,
 }
 
 /// Median of `v` (the mean of the two middle values for an even count); `None` when empty.
@@ -102,6 +129,40 @@ pub fn median(v: impl IntoIterator<Item = f64>) -> Option<f64> {
 /// Share of `rows` for which `f` holds; `None` when there are none.
 fn share<'a>(rows: &[&'a BreakageRow], f: impl Fn(&'a BreakageRow) -> bool) -> Option<f64> {
     (!rows.is_empty()).then(|| rows.iter().filter(|r| f(r)).count() as f64 / rows.len() as f64)
+}
+
+/// The breakages of each generation of `rows`, with `birth` (fragment id -> index in
+/// `rows` of the row that made it).
+fn by_generation(rows: &[BreakageRow], birth: &HashMap<u64, usize>) -> Vec<GenerationTrace> {
+    let mut gens: Vec<u32> = rows.iter().map(|r| r.generation).collect();
+    gens.sort_unstable();
+    gens.dedup();
+    gens.into_iter()
+        .filter_map(|g| {
+            let of: Vec<&BreakageRow> = rows.iter().filter(|r| r.generation == g).collect();
+            let born: Vec<(&BreakageRow, &BreakageRow)> = of
+                .iter()
+                .filter_map(|r| birth.get(&r.id).map(|&b| (*r, &rows[b])))
+                .collect();
+            let born_share = |f: &dyn Fn(&BreakageRow, &BreakageRow) -> bool| {
+                (!born.is_empty()).then(|| {
+                    born.iter().filter(|(r, b)| f(r, b)).count() as f64 / born.len() as f64
+                })
+            };
+            Some(GenerationTrace {
+                generation: g,
+                n: of.len(),
+                diameter_m: median(of.iter().map(|r| r.diameter))?,
+                partner: partner_shares(&of)?,
+                n_with_birth: born.len(),
+                next_round_share: born_share(&|r, b| r.stage == b.stage && r.round == b.round + 1),
+                same_stage_share: born_share(&|r, b| r.stage == b.stage),
+                char_over_strength_median: median(of.iter().map(|r| r.char_stress / r.strength))?,
+                coordination_mean: of.iter().map(|r| f64::from(r.coordination)).sum::<f64>()
+                    / of.len() as f64,
+            })
+        })
+        .collect()
 }
 
 fn partner_shares(rows: &[&BreakageRow]) -> Option<PartnerShares> {
@@ -179,6 +240,7 @@ pub fn breakage_trace(rows: &[BreakageRow], fine_diameter: f64) -> BreakageTrace
         fine_coordination_mean: (!fine.is_empty()).then(|| {
             fine.iter().map(|r| f64::from(r.coordination)).sum::<f64>() / fine.len() as f64
         }),
+        by_generation: by_generation(rows, &birth),
     }
 }
 
@@ -349,6 +411,33 @@ mod tests {
         assert_eq!((t.n_breakages, t.n_fine), (5, 0));
         assert!(t.fine_partner.is_none() && t.fine_coordination_mean.is_none());
         assert!(t.all_partner.is_some());
+    }
+
+    #[test]
+    fn each_generation_counts_its_own_breakages_and_births() {
+        let t = breakage_trace(&lineage(), 1e-4);
+        let g: Vec<(u32, usize, usize)> = t
+            .by_generation
+            .iter()
+            .map(|g| (g.generation, g.n, g.n_with_birth))
+            .collect();
+        assert_eq!(
+            g,
+            vec![(0, 1, 0), (1, 1, 1), (2, 1, 1), (3, 1, 1), (5, 1, 0)]
+        );
+        let g1 = &t.by_generation[1];
+        assert_eq!(g1.partner.sibling, 1.0);
+        assert_eq!(g1.next_round_share, Some(1.0));
+        assert_eq!(g1.same_stage_share, Some(1.0));
+        // 12 broke two rounds after its birth; 14 in the next stage.
+        assert_eq!(t.by_generation[2].next_round_share, Some(0.0));
+        assert_eq!(t.by_generation[3].same_stage_share, Some(0.0));
+        assert_eq!(t.by_generation[0].next_round_share, None);
+        assert_eq!(t.by_generation[3].partner.wall, 1.0);
+        assert_eq!(t.by_generation[3].diameter_m, 1e-3);
+        assert_eq!(t.by_generation[3].char_over_strength_median, 2.0);
+        assert_eq!(t.by_generation[4].coordination_mean, 7.0);
+        assert!(breakage_trace(&[], 1e-4).by_generation.is_empty());
     }
 
     #[test]
