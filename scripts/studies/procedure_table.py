@@ -1,7 +1,7 @@
 """The breakage loop's settings against each other (campaigns/procedure.yaml): one Markdown row
-per simulation of a folder, then one per variant (mean +- sd over its seeds), from
-`dembreak summary FOLDER --json` alone (the trace measures are `breakage_trace`,
-docs/analysis.md).
+per simulation of a folder, then one per variant (mean +- sd over its seeds), then what loaded
+each generation of broken grains in each simulation, from `dembreak summary FOLDER --json`
+alone (the trace measures are `breakage_trace`, docs/analysis.md).
 
 Usage: scripts/python scripts/studies/procedure_table.py FOLDER [FOLDER ...] > table.md
 """
@@ -37,6 +37,7 @@ COLUMNS = [
 ]
 for mpa in AT_MPA:
     COLUMNS += [
+        (f"N @{mpa:g}", lambda s, m=mpa: at(s, m, "n_particles"), "%d"),
         (f"d_min um @{mpa:g}", lambda s, m=mpa: (at(s, m, "finest_diameter_m") or float("nan")) * 1e6,
          "%.0f"),
         (f"N<0.1mm @{mpa:g}", lambda s, m=mpa: at(s, m, "n_fine"), "%d"),
@@ -88,6 +89,34 @@ def main():
         row = [g, str(len(members))]
         for _, f, fmt in COLUMNS:
             row.append(mean_sd_text([f(s) for s in members], fmt).replace(" (n %d)" % len(members), ""))
+        print("| " + " | ".join(row) + " |")
+    generation_table(sims)
+
+
+# Generations shown in the per-generation table (1: the first fragments, 1.59 mm).
+GENERATIONS = range(0, 9)
+
+
+def generation_table(sims):
+    """Per simulation and generation: breakages, the share loaded by the sibling, the share
+    broken at the next check after their birth (Markdown)."""
+    print()
+    print("Per generation g (diameter 2 mm x 2^(-g/3)): breakages / share whose largest force was "
+          "the sibling's / share broken at the next check after their birth.")
+    print()
+    print("| simulation | " + " | ".join(f"g{g}" for g in GENERATIONS) + " |")
+    print("|" + "---|" * (len(GENERATIONS) + 1))
+    for s in sims:
+        gens = {g["generation"]: g for g in (s.get("breakage_trace") or {}).get("by_generation", [])}
+        row = [s["name"]]
+        for g in GENERATIONS:
+            o = gens.get(g)
+            if o is None:
+                row.append("-")
+                continue
+            nr = o.get("next_round_share")
+            row.append("%d / %.2f / %s" % (o["n"], o["partner"]["sibling"],
+                                           "-" if nr is None else "%.2f" % nr))
         print("| " + " | ".join(row) + " |")
 
 
