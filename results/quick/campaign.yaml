@@ -13,8 +13,10 @@
 #   a 0.25 mm grain;
 # - a Verlet skin of one smallest diameter (numerics.skin_factor 1.0: speed only);
 # - at most 7000 particles: the deterministic end of the Fmax/d^2 run (inside its stage to
-#   24 MPa) and of the p run (about 15 MPa), the same on every machine; 600 s of wall-clock
-#   time per simulation is only a guard.
+#   24 MPa) and of the p run (about 15 MPa), the same on every machine. The job ends on
+#   these limits only (stress and particle count); the 3600 s of wall-clock time per
+#   simulation is a safety net about nine times the dearest run's time on an idle 2-core
+#   machine, and a run it stops is reported as not comparable (docs/analysis.md).
 # The two dearest criteria are listed first, so that a 2-core machine's two workers start
 # with them and the two cheap ones fill in after. Each shortcut's measured error:
 # results/quick/README.md.
@@ -41,7 +43,7 @@ base:
   stop:
     max_stress: 25.0e6
     max_particles: 7000
-    wall_clock_s: 600
+    wall_clock_s: 3600
   output:
     snapshot_interval: 5.0e6
 criteria: [fmax, p, sigma1, q]
