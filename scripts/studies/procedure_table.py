@@ -3,14 +3,15 @@ per simulation of a folder, then one per variant (mean +- sd over its seeds), th
 each generation of broken grains in each simulation, from `dembreak summary FOLDER --json`
 alone (the trace measures are `breakage_trace`, docs/analysis.md).
 
-Usage: scripts/python scripts/studies/procedure_table.py FOLDER [FOLDER ...] > table.md
+Usage: scripts/python scripts/studies/procedure_table.py FOLDER|SUMMARY.json ... > table.md
+(a folder of HDF5 files, or saved `dembreak summary --json` outputs, e.g. results/procedure/runs/*.json)
 """
 
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from dembreak_py import mean_sd_text, summary  # noqa: E402
+from dembreak_py import mean_sd_text, read_summary_json, summary  # noqa: E402
 
 # The snapshots of the fines, MPa: the stress of the snapshot nearest each (within 1.5 MPa).
 AT_MPA = (15.0, 20.0)
@@ -50,6 +51,8 @@ COLUMNS += [
     ("by sibling", lambda s: trace(s, "fine_partner", "sibling"), "%.2f"),
     ("by wall", lambda s: trace(s, "fine_partner", "wall"), "%.2f"),
     ("by grain >=2d", lambda s: trace(s, "fine_partner_larger_share"), "%.2f"),
+    ("partner d / d", lambda s: trace(s, "fine_partner_ratio_median"), "%.0f"),
+    ("fine Z", lambda s: trace(s, "fine_coordination_mean"), "%.1f"),
     ("next round", lambda s: trace(s, "fine_next_round_share"), "%.2f"),
     ("sigma/target", lambda s: trace(s, "fine_sigma_over_target_median"), "%.2f"),
     ("wall h", lambda s: (s.get("wall_s") or float("nan")) / 3600, "%.2f"),
@@ -70,7 +73,9 @@ def variant(name):
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
-    sims = [o for folder in sys.argv[1:] for o in summary(folder) if not o.get("group")]
+    sims = [o for arg in sys.argv[1:]
+            for o in (read_summary_json(arg) if arg.endswith(".json") else summary(arg))
+            if not o.get("group")]
     sims.sort(key=lambda s: (variant(s["name"]), s["name"]))
     head = ["simulation", "stop"] + [c[0] for c in COLUMNS]
     print("| " + " | ".join(head) + " |")
