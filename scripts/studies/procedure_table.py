@@ -44,6 +44,8 @@ for mpa in AT_MPA:
         (f"N<0.1mm @{mpa:g}", lambda s, m=mpa: at(s, m, "n_fine"), "%d"),
     ]
 COLUMNS += [
+    ("largest stage", lambda s: s.get("max_stage_breakages"), "%d"),
+    ("at MPa", lambda s: (s.get("max_stage_breakages_sigma_pa") or float("nan")) / 1e6, "%.1f"),
     ("NCL slope", lambda s: s.get("ncl_slope"), "%.2f"),
     ("NCL R2", lambda s: s.get("ncl_r2"), "%.2f"),
     ("D", lambda s: s.get("fractal_dimension"), "%.2f"),

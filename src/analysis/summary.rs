@@ -168,6 +168,11 @@ pub struct SimulationSummary {
     pub n_particles_initial: Option<u64>,
     /// Cumulative breakages at the last stage.
     pub n_broken: Option<u64>,
+    /// The most breakages recorded in one stage (`/series` n_broken differences, the first
+    /// stage's from 0): the largest avalanche.
+    pub max_stage_breakages: Option<u64>,
+    /// The recorded vertical stress of that stage, Pa (the first such stage on a tie).
+    pub max_stage_breakages_sigma_pa: Option<f64>,
     /// Root attribute `stop_reason`.
     pub stop_reason: Option<String>,
     /// False when the run ended on the wall-clock guard (`stop_reason` `wall_clock`,
@@ -440,6 +445,15 @@ fn fill_series<'r>(out: &mut SimulationSummary, rows: &'r [SeriesRow]) -> Vec<&'
         out.n_particles = Some(last.n_particles);
         out.n_broken = Some(last.n_broken);
         out.wall_s = Some(last.wall_s);
+    }
+    let mut before = 0;
+    for r in rows {
+        let n = r.n_broken.saturating_sub(before);
+        if out.max_stage_breakages.is_none_or(|m| n > m) {
+            out.max_stage_breakages = Some(n);
+            out.max_stage_breakages_sigma_pa = Some(r.sigma_v);
+        }
+        before = r.n_broken;
     }
     // The yield and NCL fits use the stages that reached equilibrium only.
     let eq_rows: Vec<&SeriesRow> = rows.iter().filter(|r| r.equilibrium).collect();

@@ -801,6 +801,12 @@ fn a_run_stopped_inside_a_stage_reports_the_stress_it_last_carried_in_equilibriu
     assert_eq!(b["equilibrium_void_ratio"], a["final_void_ratio"]);
     assert_eq!(b["equilibrium_n_particles"], a["n_particles"]);
     assert_eq!(f(&b, "n_particles"), f(&a, "n_particles") + 361.0);
+    // The largest avalanche: the cut stage's 361 breakages, at its recorded stress; the whole
+    // run breaks 0.5 n0 (0.125 / 8.3) = 6-7 grains a stage past its yield.
+    assert_eq!(b["max_stage_breakages"], 361);
+    assert!((f(&b, "max_stage_breakages_sigma_pa") - 28e6).abs() < 1.0);
+    let most = f(&a, "max_stage_breakages");
+    assert!((6.0..=7.0).contains(&most), "{most}");
     for k in [
         "yield_stress_pa",
         "ncl_slope",
