@@ -5,7 +5,9 @@
 //! - [`expand`]: expansion into simulations (criteria x moduli x seeds x sweeps), names, hash;
 //! - `hashed_scene`: the resolved scene as the hash reads it (settings added later left out
 //!   at their old values, so older folders keep their hash);
-//! - [`runner`]: the output folder, manifest, worker pools, one simulation's files, resume;
+//! - [`runner`]: the output folder, worker pools, one simulation's files, resume;
+//! - [`manifest`]: the folder's manifest and campaign copy, and its check against a campaign;
+//! - [`lock`]: the folder lock of a whole-campaign run and the lock of each simulation;
 //! - [`status`]: the state of each simulation of a folder;
 //! - [`progress`]: progress bars or plain log lines;
 //! - [`slurm`]: the sbatch job-array script of a campaign (one array task per simulation).
@@ -15,6 +17,8 @@
 
 pub mod expand;
 mod hashed_scene;
+pub mod lock;
+pub mod manifest;
 pub mod progress;
 pub mod runner;
 pub mod slurm;
@@ -22,11 +26,9 @@ pub mod spec;
 pub mod status;
 
 pub use expand::{Campaign, SimSpec};
+pub use manifest::{Manifest, CAMPAIGN_COPY, MANIFEST};
 pub use progress::{BarProgress, LogProgress, NoProgress, Outcome, Progress};
-pub use runner::{
-    run_campaign, run_simulation, Manifest, RunOptions, RunSummary, SimResult, CAMPAIGN_COPY,
-    MANIFEST,
-};
+pub use runner::{run_campaign, run_simulation, RunOptions, RunSummary, SimResult};
 pub use spec::{CampaignSpec, SpecError};
 pub use status::{campaign_status, checkpoint_stage, SimState, SimStatus, StageInProgress};
 

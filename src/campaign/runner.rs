@@ -1,5 +1,6 @@
-//! Running a campaign: output folder, manifest, thread pools, one simulation's output and
-//! checkpoints, and resume.
+//! Running a campaign: output folder, thread pools, one simulation's output and checkpoints,
+//! and resume. The folder's manifest and campaign copy are [`super::manifest`]'s, its locks
+//! [`super::lock`]'s.
 //!
 //! Files of a campaign folder `<out>/`:
 //! - `campaign.yaml`: a copy of the campaign file; `manifest.json`: the campaign hash and the
@@ -20,9 +21,10 @@
 //! Concurrency: any number of processes, on any machines, may run simulations of one
 //! campaign in one folder at once (`dembreak run FILE --out DIR --sim K`, one per Slurm array
 //! task). Invariants: a simulation is run, resumed or consolidated only by the holder of its
-//! lock; the manifest and the campaign copy are written only with the same content (the
-//! folder's campaign hash is checked first) and through a temporary file unique to the
-//! writer, renamed into place, so readers see one whole version or the other, never a mix.
+//! lock ([`super::lock`]); the manifest and the campaign copy are written only with the same
+//! content (the folder's campaign hash is checked first) and through a temporary file unique
+//! to the writer, renamed into place, so readers see one whole version or the other, never a
+//! mix ([`super::manifest`]).
 //!
 //! Order of the writes after each stage: the snapshot (if due), the main HDF5 file with the
 //! whole series, then the checkpoint. A SIGKILL at any moment therefore leaves a checkpoint
@@ -32,118 +34,35 @@
 //! one). The final snapshot is written before the status "done", and the checkpoint is
 //! removed only after consolidation, so a finished simulation is never run again.
 
-use super::expand::{Campaign, SimSpec};
+use super::expand::Campaign;
+use super::manifest::write_manifest;
 use super::progress::{Outcome, Progress};
 use crate::error::Error;
 use crate::io::{self, RunInfo, SeriesRow, SimulationFile, Status};
 use crate::oedometer::snapshot::{series_row, snapshot};
 use crate::oedometer::{SceneConfig, Simulation, StageRecord, StopReason};
-use serde::{Deserialize, Serialize};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// Name of the manifest in a campaign folder.
-pub const MANIFEST: &str = "manifest.json";
-/// Name of the copy of the campaign file in a campaign folder.
-pub const CAMPAIGN_COPY: &str = "campaign.yaml";
-/// Name of the lock file of a running campaign.
-pub const LOCK: &str = ".dembreak.lock";
-/// Folder of the per-simulation locks in a campaign folder.
-pub const LOCKS_DIR: &str = ".locks";
-/// `format` of the manifest.
-pub const MANIFEST_FORMAT: &str = "dembreak-campaign";
+// The folder's locks and manifest have their own modules; their items are also named here,
+// where they were first, so that `campaign::runner::` paths keep working.
+pub use super::lock::{
+    dembreak_process_alive, host_name, lock_holder, sim_lock_holder, sim_lock_path, FolderLock,
+    LockHolder, SimLock, LOCK, LOCKS_DIR,
+};
+pub use super::manifest::{
+    check_extension, check_folder, difference_outside_stop, Manifest, ManifestSim, CAMPAIGN_COPY,
+    MANIFEST, MANIFEST_FORMAT,
+};
+
 /// Least wall-clock time between two checkpoints taken inside one stage (between its
 /// breakage rounds), s. Stages without breakage, and short ones, are checkpointed only at
 /// their end; a cascade of breakage rounds that runs for hours loses at most this much
 /// when the process is killed.
 pub const MID_STAGE_CHECKPOINT_S: f64 = 120.0;
-
-/// One simulation in the manifest.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ManifestSim {
-    /// Simulation name.
-    pub name: String,
-    /// Its HDF5 file, relative to the folder.
-    pub file: String,
-    /// Breakage criterion.
-    pub criterion: String,
-    /// Seed.
-    pub seed: u64,
-    /// Weibull modulus.
-    pub weibull_modulus: f64,
-    /// Largest target stress, Pa.
-    pub max_stress: f64,
-    /// The variant's label (campaigns with `variants:`), else absent.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub variant: Option<String>,
-    /// Settings beyond criterion, seed and modulus: the variant's and the sweep values
-    /// (dotted key path -> value).
-    pub sweep: serde_json::Map<String, serde_json::Value>,
-}
-
-/// `manifest.json` of a campaign folder.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Manifest {
-    /// `"dembreak-campaign"`.
-    pub format: String,
-    /// 1.
-    pub format_version: u32,
-    /// Campaign name.
-    pub name: String,
-    /// Hash of the canonical resolved campaign ([`Campaign::hash`]).
-    pub hash: String,
-    /// Version of dembreak that wrote it.
-    pub dembreak_version: String,
-    /// The simulations, in expansion order.
-    pub simulations: Vec<ManifestSim>,
-}
-
-impl Manifest {
-    /// The manifest of a campaign.
-    pub fn of(c: &Campaign) -> Self {
-        Self {
-            format: MANIFEST_FORMAT.into(),
-            format_version: 1,
-            name: c.name.clone(),
-            hash: c.hash(),
-            dembreak_version: io::DEMBREAK_VERSION.into(),
-            simulations: c.simulations.iter().map(manifest_sim).collect(),
-        }
-    }
-
-    /// Reads `<dir>/manifest.json`.
-    pub fn read(dir: &Path) -> Result<Self, Error> {
-        let p = dir.join(MANIFEST);
-        let text = fs::read_to_string(&p).map_err(|e| Error::io(&p, e))?;
-        serde_json::from_str(&text).map_err(|e| Error::input(format!("{}: {e}", p.display())))
-    }
-}
-
-fn manifest_sim(s: &SimSpec) -> ManifestSim {
-    let sweep = s
-        .sweep
-        .iter()
-        .map(|(k, v)| {
-            (
-                k.clone(),
-                serde_json::to_value(v).unwrap_or(serde_json::Value::Null),
-            )
-        })
-        .collect();
-    ManifestSim {
-        name: s.name.clone(),
-        file: format!("{}.h5", s.name),
-        criterion: s.criterion.name().into(),
-        seed: s.seed,
-        weibull_modulus: s.weibull_modulus,
-        max_stress: s.scene.stop.max_stress,
-        variant: s.variant.clone(),
-        sweep,
-    }
-}
 
 /// Options of [`run_campaign`].
 #[derive(Clone, Debug)]
@@ -192,158 +111,6 @@ impl RunSummary {
     /// True when no simulation failed or stopped on an error.
     pub fn all_ok(&self) -> bool {
         self.count(|o| matches!(o, Outcome::Failed(_) | Outcome::Error(_))) == 0
-    }
-}
-
-/// The lock of a campaign folder: holds `<dir>/.dembreak.lock` (our process id) and removes it
-/// when dropped.
-pub struct FolderLock {
-    path: PathBuf,
-}
-
-/// Whether process `pid` is alive and a dembreak process (Linux `/proc`; elsewhere: alive
-/// unknown, taken as not running).
-pub fn dembreak_process_alive(pid: u32) -> bool {
-    match fs::read(format!("/proc/{pid}/cmdline")) {
-        Ok(cmd) => String::from_utf8_lossy(&cmd).contains("dembreak"),
-        Err(_) => false,
-    }
-}
-
-/// The process id in the lock file of `dir`, if a live dembreak process other than this one
-/// holds it.
-pub fn lock_holder(dir: &Path) -> Option<u32> {
-    let text = fs::read_to_string(dir.join(LOCK)).ok()?;
-    let pid: u32 = text.trim().parse().ok()?;
-    (pid != std::process::id() && dembreak_process_alive(pid)).then_some(pid)
-}
-
-impl FolderLock {
-    /// Takes the lock of `dir` (which must exist); refused while another live dembreak
-    /// process holds it. A stale lock (its process is gone, e.g. killed) is taken over.
-    pub fn acquire(dir: &Path) -> Result<Self, Error> {
-        if let Some(pid) = lock_holder(dir) {
-            return Err(Error::input(format!(
-                "{}: another dembreak process (pid {pid}) is running this campaign; wait for \
-                 it or stop it (if it is not dembreak, delete {})",
-                dir.display(),
-                dir.join(LOCK).display()
-            )));
-        }
-        let path = dir.join(LOCK);
-        crate::io_util::write_atomic(&path, format!("{}\n", std::process::id()).as_bytes())?;
-        Ok(Self { path })
-    }
-}
-
-impl Drop for FolderLock {
-    fn drop(&mut self) {
-        let _ = fs::remove_file(&self.path);
-    }
-}
-
-/// The lock of one simulation of a campaign folder: an exclusive advisory lock (`flock`) on
-/// `<dir>/.locks/<name>.lock`, whose text names the holder (`host pid`). Released when
-/// dropped or when the process dies (also SIGKILL, also a failed node, once the file server
-/// notices). The lock file is never removed: removing it could let two processes lock two
-/// different files of one name.
-pub struct SimLock {
-    _file: fs::File,
-}
-
-/// Who holds a simulation's lock: its `host pid`, or `?` when the lock file does not say.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct LockHolder(pub String);
-
-impl std::fmt::Display for LockHolder {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-/// This machine's host name (`/proc/sys/kernel/hostname`, else `$HOSTNAME`, else `?`).
-pub fn host_name() -> String {
-    fs::read_to_string("/proc/sys/kernel/hostname")
-        .ok()
-        .or_else(|| std::env::var("HOSTNAME").ok())
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "?".into())
-}
-
-/// Path of the lock file of simulation `name` in `dir`.
-pub fn sim_lock_path(dir: &Path, name: &str) -> PathBuf {
-    dir.join(LOCKS_DIR).join(format!("{name}.lock"))
-}
-
-impl SimLock {
-    /// Takes the lock of simulation `name` in `dir`: Ok(Ok(lock)), or Ok(Err(holder)) when
-    /// another process holds it (`holder`: its `host pid`, or `?`). A busy lock is tried a
-    /// few times over 0.2 s, so that a reader's brief shared lock ([`sim_lock_holder`]) is
-    /// not taken for a running simulation.
-    pub fn try_acquire(dir: &Path, name: &str) -> Result<Result<Self, LockHolder>, Error> {
-        use std::io::{Seek, Write};
-        let path = sim_lock_path(dir, name);
-        let locks = dir.join(LOCKS_DIR);
-        fs::create_dir_all(&locks)
-            .map_err(|e| Error::input(format!("{}: cannot create: {e}", locks.display())))?;
-        let mut file = fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(&path)
-            .map_err(|e| Error::input(format!("{}: cannot open: {e}", path.display())))?;
-        for attempt in 0..5 {
-            match file.try_lock() {
-                Ok(()) => {
-                    let text = format!("{} {}\n", host_name(), std::process::id());
-                    let w = file
-                        .set_len(0)
-                        .and_then(|()| file.rewind())
-                        .and_then(|()| file.write_all(text.as_bytes()))
-                        .and_then(|()| file.flush());
-                    w.map_err(|e| Error::input(format!("{}: cannot write: {e}", path.display())))?;
-                    return Ok(Ok(Self { _file: file }));
-                }
-                Err(fs::TryLockError::WouldBlock) if attempt < 4 => {
-                    std::thread::sleep(std::time::Duration::from_millis(50))
-                }
-                Err(fs::TryLockError::WouldBlock) => break,
-                Err(fs::TryLockError::Error(e)) => {
-                    return Err(Error::input(format!(
-                        "{}: cannot lock: {e} (the folder must be on a file system with \
-                         locks, e.g. local, NFSv4, or Lustre mounted with flock)",
-                        path.display()
-                    )))
-                }
-            }
-        }
-        let holder = fs::read_to_string(&path).unwrap_or_default();
-        let holder = holder.trim();
-        Ok(Err(LockHolder(if holder.is_empty() {
-            "?".into()
-        } else {
-            holder.into()
-        })))
-    }
-}
-
-/// The holder (`host pid`) of simulation `name`'s lock in `dir`, if a process holds it
-/// (None also where the file system has no locks). Reads only: takes a shared lock for an
-/// instant when the lock file exists.
-pub fn sim_lock_holder(dir: &Path, name: &str) -> Option<String> {
-    let path = sim_lock_path(dir, name);
-    let file = fs::File::open(&path).ok()?;
-    match file.try_lock_shared() {
-        Ok(()) | Err(fs::TryLockError::Error(_)) => None,
-        Err(fs::TryLockError::WouldBlock) => Some(
-            fs::read_to_string(&path)
-                .map(|s| s.trim().to_string())
-                .ok()
-                .filter(|s| !s.is_empty())
-                .unwrap_or_else(|| "?".into()),
-        ),
     }
 }
 
@@ -429,15 +196,6 @@ pub fn export_paraview(h5: &Path) -> Result<(), Error> {
     io::vtkhdf::export(h5)
         .map(|_| ())
         .map_err(|e| Error::input(format!("ParaView file: {e}")))
-}
-
-/// Writes `bytes` to `path` (atomically, see [`crate::io_util::write_atomic_shared`]) unless
-/// the file already holds exactly them.
-fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    if fs::read(path).is_ok_and(|b| b == bytes) {
-        return Ok(());
-    }
-    Ok(crate::io_util::write_atomic_shared(path, bytes)?)
 }
 
 fn remove_if_exists(p: &Path) -> Result<(), Error> {
@@ -811,138 +569,6 @@ pub fn thread_count(requested: usize) -> usize {
     }
 }
 
-/// The first setting (dotted path) in which two scenes differ outside `stop`, with both
-/// values; None when they differ at most in their stop limits.
-pub fn difference_outside_stop(a: &SceneConfig, b: &SceneConfig) -> Option<String> {
-    fn first(a: &serde_json::Value, b: &serde_json::Value, path: &str) -> Option<String> {
-        use serde_json::Value;
-        match (a, b) {
-            (Value::Object(x), Value::Object(y)) => {
-                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
-                keys.sort();
-                keys.dedup();
-                keys.into_iter().find_map(|k| {
-                    let p = if path.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{path}.{k}")
-                    };
-                    if p == "stop" {
-                        return None;
-                    }
-                    match (x.get(k), y.get(k)) {
-                        (Some(u), Some(v)) => first(u, v, &p),
-                        (u, v) => Some(format!("{p} ({u:?} -> {v:?})")),
-                    }
-                })
-            }
-            _ if a == b => None,
-            _ => Some(format!("{path} ({a} -> {b})")),
-        }
-    }
-    match (serde_json::to_value(a), serde_json::to_value(b)) {
-        (Ok(a), Ok(b)) => first(&a, &b, ""),
-        _ => Some("(a scene that cannot be compared)".into()),
-    }
-}
-
-/// Checks that campaign `new` extends the campaign `old` stored in a folder: the same
-/// simulations in the same order, whose scenes differ at most in their stop limits.
-pub fn check_extension(old: &Campaign, new: &Campaign) -> Result<(), Error> {
-    let names = |c: &Campaign| {
-        c.simulations
-            .iter()
-            .map(|s| s.name.clone())
-            .collect::<Vec<_>>()
-    };
-    if old.name != new.name || names(old) != names(new) {
-        return Err(Error::input(format!(
-            "--extend: {} does not have the same simulations as the folder's campaign {} \
-             (only the stop limits may change)",
-            new.file.display(),
-            old.name
-        )));
-    }
-    for (a, b) in old.simulations.iter().zip(&new.simulations) {
-        if let Some(d) = difference_outside_stop(&a.scene, &b.scene) {
-            return Err(Error::input(format!(
-                "--extend: simulation {} differs in {d}; only the stop limits (stop.*) may \
-                 change when a campaign is extended",
-                a.name
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// Checks the output folder against the campaign before anything is written: a folder of a
-/// different campaign (manifest hash mismatch) is refused unless `restart`, or, with
-/// `extend`, unless the folder's campaign (its `campaign.yaml`) differs from `c` only in stop
-/// limits ([`check_extension`]). A folder whose own `campaign.yaml` this binary resolves to
-/// another hash than its manifest's (written by a dembreak whose defaults differ) is refused
-/// with that reason, with or without `extend`. Returns the manifest found, if any.
-pub fn check_folder(
-    c: &Campaign,
-    out: &Path,
-    restart: bool,
-    extend: bool,
-) -> Result<Option<Manifest>, Error> {
-    if !out.join(MANIFEST).exists() {
-        return Ok(None);
-    }
-    let old = Manifest::read(out).map_err(|e| {
-        Error::input(format!(
-            "{e}: unreadable manifest; use --restart to discard the folder's results"
-        ))
-    })?;
-    if old.hash != c.hash() && !restart {
-        // The folder's own campaign file, resolved by this binary, to another hash than the
-        // one the writing binary recorded: the two resolve the same file to other scenes.
-        if let Ok((stored, _)) = Campaign::load(&out.join(CAMPAIGN_COPY)) {
-            if stored.hash() != old.hash {
-                return Err(Error::input(format!(
-                    "{}: written by a dembreak that resolves the folder's {CAMPAIGN_COPY} to \
-                     other scenes than this one does (hash {} there, {} here): a default or a \
-                     setting changed between the two binaries, so the folder's results and new \
-                     ones would not be of one model. Finish it with the binary that wrote it, \
-                     or use --restart to discard its results, or --out to choose another \
-                     folder",
-                    out.display(),
-                    old.hash,
-                    stored.hash()
-                )));
-            }
-        }
-    }
-    if old.hash != c.hash() && extend && !restart {
-        let (stored, _) = Campaign::load(&out.join(CAMPAIGN_COPY))
-            .map_err(|e| Error::input(format!("--extend: the folder's campaign: {e}")))?;
-        check_extension(&stored, c)?;
-        return Ok(Some(old));
-    }
-    if old.hash != c.hash() && !restart {
-        let only_stop = Campaign::load(&out.join(CAMPAIGN_COPY))
-            .is_ok_and(|(stored, _)| check_extension(&stored, c).is_ok());
-        return Err(Error::input(format!(
-            "{}: holds results of a different campaign ({} with hash {}; {} has hash {}): \
-             refusing to mix them. Use --restart to discard those results, or --out to choose \
-             another folder{}",
-            out.display(),
-            old.name,
-            old.hash,
-            c.file.display(),
-            c.hash(),
-            if only_stop {
-                "; only stop limits differ: --extend continues the unfinished simulations \
-                 under the new limits"
-            } else {
-                ""
-            }
-        )));
-    }
-    Ok(Some(old))
-}
-
 /// Runs a campaign into `opts.out`: checks the folder, writes `campaign.yaml` and
 /// `manifest.json`, skips finished simulations, resumes interrupted ones from their
 /// checkpoints and runs the others. With `opts.only`, does so for that one simulation,
@@ -1011,10 +637,7 @@ pub fn run_campaign(
         }
         remove_if_exists(&out.join(MANIFEST))?;
     }
-    let manifest =
-        serde_json::to_string_pretty(&Manifest::of(c)).map_err(|e| Error::input(e.to_string()))?;
-    write_if_changed(&out.join(CAMPAIGN_COPY), source_text.as_bytes())?;
-    write_if_changed(&out.join(MANIFEST), manifest.as_bytes())?;
+    write_manifest(out, c, source_text)?;
 
     let selected: Vec<usize> = match opts.only {
         Some(i) => vec![i],

@@ -4,14 +4,15 @@
 //!
 //! Invariants: array task k runs simulation k of the expansion order (as `dembreak validate`
 //! lists them) and nothing else; the tasks share the folder safely through the per-simulation
-//! locks and the writer-unique atomic manifest writes of [`super::runner`]; a task killed
+//! locks of [`super::lock`] and the writer-unique atomic manifest writes of
+//! [`super::manifest`]; a task killed
 //! (scancel, time limit, failed node) leaves its checkpoint, and resubmitting that task
 //! (`sbatch --array=k SCRIPT`) resumes it; a finished simulation's task does nothing.
 //! The script reads the campaign from the folder's copy, so editing the original file after
 //! submission cannot change a running campaign.
 
 use super::expand::Campaign;
-use super::runner::{check_folder, Manifest, CAMPAIGN_COPY, MANIFEST};
+use super::manifest::{check_folder, Manifest, CAMPAIGN_COPY, MANIFEST};
 use crate::error::{Error, InvalidFlag};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

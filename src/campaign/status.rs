@@ -1,7 +1,9 @@
 //! The state of every simulation of a campaign folder, read from its files without changing
 //! them (`dembreak status DIR`).
 
-use super::runner::{sim_lock_holder, sim_paths, Manifest};
+use super::lock::sim_lock_holder;
+use super::manifest::Manifest;
+use super::runner::sim_paths;
 use crate::error::Error;
 use crate::io::{self, Status};
 use crate::oedometer::Simulation;
