@@ -8,6 +8,7 @@
 //! - [`runner`]: the output folder, worker pools, one simulation's files, resume;
 //! - [`manifest`]: the folder's manifest and campaign copy, and its check against a campaign;
 //! - [`lock`]: the folder lock of a whole-campaign run and the lock of each simulation;
+//! - [`paraview`]: the ParaView files of a folder's simulations, with their scene's cylinder;
 //! - [`status`]: the state of each simulation of a folder;
 //! - [`progress`]: progress bars or plain log lines;
 //! - [`slurm`]: the sbatch job-array script of a campaign (one array task per simulation).
@@ -19,6 +20,7 @@ pub mod expand;
 mod hashed_scene;
 pub mod lock;
 pub mod manifest;
+pub mod paraview;
 pub mod progress;
 pub mod runner;
 pub mod slurm;

@@ -47,7 +47,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-// The folder's locks and manifest have their own modules; their items are also named here,
+// The folder's locks, manifest and ParaView export have their own modules; their items are
+// also named here,
 // where they were first, so that `campaign::runner::` paths keep working.
 pub use super::lock::{
     dembreak_process_alive, host_name, lock_holder, sim_lock_holder, sim_lock_path, FolderLock,
@@ -57,6 +58,7 @@ pub use super::manifest::{
     check_extension, check_folder, difference_outside_stop, Manifest, ManifestSim, CAMPAIGN_COPY,
     MANIFEST, MANIFEST_FORMAT,
 };
+pub use super::paraview::export_paraview;
 
 /// Least wall-clock time between two checkpoints taken inside one stage (between its
 /// breakage rounds), s. Stages without breakage, and short ones, are checkpointed only at
@@ -181,21 +183,6 @@ fn run_info(name: &str, scene: &SceneConfig) -> RunInfo {
         weibull_modulus: scene.breakage.weibull_modulus,
         config_yaml: serde_yaml::to_string(scene).unwrap_or_default(),
     }
-}
-
-/// Writes the ParaView file (`<name>.vtkhdf`, [`io::vtkhdf`]) of the finished simulation file
-/// `h5`, when it has snapshots with particle arrays (otherwise there is nothing to show).
-pub fn export_paraview(h5: &Path) -> Result<(), Error> {
-    let header = io::read_header(h5)?;
-    let particles = serde_yaml::from_str::<SceneConfig>(&header.info.config_yaml)
-        .map(|c| c.output.particles)
-        .unwrap_or(false);
-    if header.snapshots.is_empty() || !particles {
-        return Ok(());
-    }
-    io::vtkhdf::export(h5)
-        .map(|_| ())
-        .map_err(|e| Error::input(format!("ParaView file: {e}")))
 }
 
 fn remove_if_exists(p: &Path) -> Result<(), Error> {

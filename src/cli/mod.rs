@@ -229,7 +229,7 @@ pub fn run(command: Command, command_line: &str) -> Result<Done, Error> {
             },
         )?)),
         Command::Export { dir } => {
-            let report = crate::io::vtkhdf::export_folder(&dir)?;
+            let report = campaign::paraview::export_folder(&dir)?;
             let text = render::export(&report);
             if report.failed.is_empty() {
                 Done::Text(text)

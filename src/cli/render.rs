@@ -87,7 +87,7 @@ pub fn slurm_job(job: &crate::campaign::slurm::SlurmJob) -> String {
 }
 
 /// `dembreak export`: one line per ParaView file written.
-pub fn export(report: &crate::io::vtkhdf::ExportReport) -> String {
+pub fn export(report: &crate::campaign::paraview::ExportReport) -> String {
     report
         .written
         .iter()

@@ -18,6 +18,14 @@
 //!
 //! All HDF5 calls of the process are serialised by the `hdf5` crate under one lock: compute
 //! the arrays in parallel, write them from one thread.
+//!
+//! Rule: `io/` uses nothing of the crate outside `io/` (no `use crate::` of the simulation,
+//! the campaigns or the crate's error type). It takes plain values and its own structs
+//! ([`RunInfo`] with the scene as YAML text, [`SeriesRow`], [`Snapshot`], the cylinder radius
+//! of [`vtkhdf::export`] in metres) and returns its own error, [`OutputError`], which
+//! `crate::error::Error` wraps through a `From` impl (`Error::Output`). What needs the
+//! scene's settings is read by the caller (`crate::campaign::paraview` for the ParaView
+//! file).
 
 mod hdf5_out;
 pub mod vtkhdf;

@@ -22,8 +22,6 @@
 //! what the HDF5 file references, so for a killed run it holds every finished snapshot.
 
 use super::{read_header, read_snapshot, wall_index_of, OutputError, Result, Snapshot};
-use crate::error::Error;
-use crate::oedometer::SceneConfig;
 use hdf5::types::FixedAscii;
 use hdf5::{File, Group, H5Type};
 use std::collections::HashMap;
@@ -423,13 +421,13 @@ pub fn vtkhdf_path(h5: &Path) -> PathBuf {
 
 /// Writes the ParaView file of the simulation file `h5` (finished or not) to
 /// [`vtkhdf_path`]`(h5)`, through a temporary file renamed into place. Returns its path and
-/// the number of time steps (snapshots). A file without snapshots, or whose snapshots have no
-/// particle arrays (`output.particles: false`), gets no ParaView file (error).
-pub fn export(h5: &Path) -> Result<(PathBuf, usize)> {
+/// the number of time steps (snapshots). `radius` is the cylinder radius of the scene, m,
+/// for the snapshots that do not record their own ([`walls_of`]); the caller reads it from
+/// the scene (this module does not know the scene's settings). A file without snapshots, or
+/// whose snapshots have no particle arrays (`output.particles: false`), gets no ParaView file
+/// (error).
+pub fn export(h5: &Path, radius: f64) -> Result<(PathBuf, usize)> {
     let header = read_header(h5)?;
-    let scene: SceneConfig = serde_yaml::from_str(&header.info.config_yaml)
-        .map_err(|e| OutputError::new(h5, format!("config_yaml: {e}")))?;
-    let radius = scene.sample.cylinder_diameter / 2.0;
     let mut steps = Vec::new();
     let mut times = Vec::new();
     for &i in &header.snapshots {
@@ -472,40 +470,4 @@ pub fn export(h5: &Path) -> Result<(PathBuf, usize)> {
         .and_then(|()| fs::rename(&tmp, &dest))
         .map_err(|e| OutputError::new(&dest, format!("renaming into place: {e}")))?;
     Ok((dest, steps.len()))
-}
-
-/// What [`export_folder`] did: the ParaView files written, with their time-step counts, and
-/// the messages of the simulation files that could not be exported.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct ExportReport {
-    /// `(path of the .vtkhdf file, number of time steps)`, in file-name order.
-    pub written: Vec<(PathBuf, usize)>,
-    /// One message per simulation file that failed.
-    pub failed: Vec<String>,
-}
-
-/// `dembreak export DIR`: writes the ParaView file of every `*.h5` simulation file of `DIR`
-/// (a campaign folder or a `dembreak sim --out` folder). A folder without simulation files is
-/// an error; a file that fails is listed in the report and the others are still written.
-pub fn export_folder(dir: &Path) -> std::result::Result<ExportReport, Error> {
-    let mut files: Vec<PathBuf> = fs::read_dir(dir)
-        .map_err(|e| Error::io(dir, e))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "h5"))
-        .collect();
-    files.sort();
-    if files.is_empty() {
-        return Err(Error::input(format!(
-            "{}: no simulation files (*.h5)",
-            dir.display()
-        )));
-    }
-    let mut report = ExportReport::default();
-    for h5 in &files {
-        match export(h5) {
-            Ok(w) => report.written.push(w),
-            Err(e) => report.failed.push(e.to_string()),
-        }
-    }
-    Ok(report)
 }
