@@ -5,8 +5,8 @@
 //! - [`metrics`]: the metric functions on plain arrays (fits with their rules);
 //! - [`trace`]: the line of descent of the fine breakages, from the breakage record;
 //! - [`summary`]: reading a folder of `*.h5` files, per-simulation and per-group summaries,
-//!   JSON and table output ([`summary_json`], [`summary_table`]; `dembreak summary` is
-//!   [`crate::cli::summary`]).
+//!   and their JSON output ([`summary_json`]; `dembreak summary` is [`crate::cli::summary`],
+//!   whose text table is [`crate::cli::render::summary_table`]).
 //!
 //! Every metric's definition and method: `docs/analysis.md`. Units are SI (Pa, J/m^2, s).
 
@@ -19,6 +19,6 @@ pub use metrics::{
     size_class_counts, yield_point, FractalFit, LineFit, ProportionalFit, YieldFit,
 };
 pub use summary::{
-    group_summaries, summarize_dir, summarize_file, summary_json, summary_table, GroupSummary,
-    SimulationSummary, SnapshotMetrics,
+    group_summaries, summarize_dir, summarize_file, summary_json, GroupSummary, SimulationSummary,
+    SnapshotMetrics,
 };

@@ -59,7 +59,8 @@ impl FeatureVariant {
         FeatureVariant::AllZero,
     ];
 
-    /// The (OFF, numerically-zero ON) pairs compared by [`features_table`], with a label.
+    /// The (OFF, numerically-zero ON) pairs compared by the features table
+    /// ([`crate::cli::bench_tables::features_table`]), with a label.
     pub const PAIRS: [(&'static str, FeatureVariant, FeatureVariant); 6] = [
         (
             "gravity",
@@ -266,61 +267,4 @@ pub fn feature_spread(
             .map(f)
             .collect::<Vec<_>>(),
     )
-}
-
-/// The table of [`run_features`]: every variant's median wall and CPU ns per particle-step
-/// with their spreads, then per feature the OFF time over the numerically-zero ON time
-/// (median of the per-round ratios, and their range; CPU time and wall time): below 1,
-/// switching the feature off removes work. The OFF path is the kernel compiled without the
-/// feature's code, i.e. what a build without the feature would run.
-pub fn features_table(runs: &[FeatureRun]) -> String {
-    let rounds = runs.iter().map(|r| r.round).max().map_or(0, |m| m + 1);
-    let mut out = format!(
-        "features: ns per particle-step, median of {rounds} round(s) (cpu = CPU time of the process, wall = wall clock)\n{:<34} {:>9} {:>13} {:>8} {:>9} {:>13} {:>8}\n",
-        "variant", "cpu ns/p", "range", "spread%", "wall ns/p", "range", "spread%"
-    );
-    for v in FeatureVariant::ALL {
-        let c = feature_spread(runs, v, |r| r.cpu_ns_per_particle_step);
-        let s = feature_spread(runs, v, |r| r.ns_per_particle_step);
-        out.push_str(&format!(
-            "{:<34} {:>9.1} {:>13} {:>8} {:>9.1} {:>13} {:>8}\n",
-            v.label(),
-            c.median,
-            format!("{:.1}..{:.1}", c.min, c.max),
-            pct(&c),
-            s.median,
-            format!("{:.1}..{:.1}", s.min, s.max),
-            pct(&s)
-        ));
-    }
-    out.push_str(&format!(
-        "\n{:<18} {:<28} {:<32} {:>9} {:>11} {:>9} {:>11}\n",
-        "feature", "OFF", "ON, numerically zero", "cpu OFF/ON", "range", "wall OFF/ON", "range"
-    ));
-    for (name, off, on) in FeatureVariant::PAIRS {
-        let ratios = |f: &dyn Fn(&FeatureRun) -> f64| {
-            Spread::of(
-                &(0..rounds)
-                    .filter_map(|k| {
-                        let a = runs.iter().find(|r| r.round == k && r.variant == off)?;
-                        let b = runs.iter().find(|r| r.round == k && r.variant == on)?;
-                        Some(f(a) / f(b))
-                    })
-                    .collect::<Vec<_>>(),
-            )
-        };
-        let c = ratios(&|r| r.cpu_ns_per_particle_step);
-        let s = ratios(&|r| r.wall_s);
-        out.push_str(&format!(
-            "{:<18} {:<28} {:<32} {:>9.3} {:>11} {:>9.3} {:>11}\n",
-            name,
-            off.label(),
-            on.label(),
-            c.median,
-            format!("{:.3}..{:.3}", c.min, c.max),
-            s.median,
-            format!("{:.3}..{:.3}", s.min, s.max)
-        ));
-    }
-    out
 }

@@ -122,7 +122,8 @@ impl LinearFit {
     }
 }
 
-/// The memory fits of [`memory_table`].
+/// The memory fits over the lattice scenes (also shown by
+/// [`crate::cli::bench_tables::memory_table`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct MemoryFits {
     /// Peak RSS (bytes) against N over the lattice scenes: slope = bytes per particle.
@@ -146,40 +147,4 @@ pub fn memory_fits(points: &[MemoryPoint]) -> Option<MemoryFits> {
         per_contact: LinearFit::of(&col(&|p| p.contacts), &y),
         per_listed_pair: LinearFit::of(&col(&|p| p.listed_pairs), &y),
     })
-}
-
-/// Table of the memory points, then the fits over the lattice scenes; every scene's peak
-/// RSS above the fitted intercept is also given per particle.
-pub fn memory_table(points: &[MemoryPoint]) -> String {
-    let fits = memory_fits(points);
-    let base = fits.map_or(0.0, |f| f.per_particle.intercept);
-    let mut out = format!(
-        "memory: peak RSS (VmHWM) of one process per scene\n{:<7} {:>8} {:>9} {:>9} {:>11} {:>11} {:>14}\n",
-        "scene", "N", "contacts", "pairs", "VmHWM MiB", "VmRSS MiB", "(HWM-c0)/N B"
-    );
-    for p in points {
-        out.push_str(&format!(
-            "{:<7} {:>8} {:>9} {:>9} {:>11.1} {:>11.1} {:>14.0}\n",
-            p.scene,
-            p.particles,
-            p.contacts,
-            p.listed_pairs,
-            p.vm_hwm_kib as f64 / 1024.0,
-            p.vm_rss_kib as f64 / 1024.0,
-            (p.vm_hwm_kib as f64 * 1024.0 - base) / p.particles as f64
-        ));
-    }
-    if let Some(f) = fits {
-        out.push_str(&format!(
-            "fit over the lattice scenes: peak RSS = {:.1} MiB + {:.0} B x N (R^2 = {:.5}) = {:.1} MiB + {:.0} B x contacts = {:.1} MiB + {:.0} B x listed pairs\n",
-            f.per_particle.intercept / 1048576.0,
-            f.per_particle.slope,
-            f.per_particle.r2,
-            f.per_contact.intercept / 1048576.0,
-            f.per_contact.slope,
-            f.per_listed_pair.intercept / 1048576.0,
-            f.per_listed_pair.slope
-        ));
-    }
-    out
 }

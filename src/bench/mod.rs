@@ -388,50 +388,6 @@ impl Profile {
     pub fn particle_steps_per_s(&self) -> f64 {
         self.particles as f64 * self.steps as f64 / self.wall_s
     }
-
-    /// A multi-line table: per stage seconds, microseconds per step, share of the wall time;
-    /// `untimed_rate` (particle-steps/s of the timed run at the same thread count) gives the
-    /// overhead of the timers.
-    pub fn table(&self, untimed_rate: Option<f64>) -> String {
-        let c = &self.counters;
-        let steps = self.steps.max(1) as f64;
-        let mut stages = vec![
-            ("integrate (kick, drift, walls)", c.integrate.seconds()),
-            ("neighbour rebuild", c.neighbour_rebuild.seconds()),
-            ("pair forces", c.pair_forces.seconds()),
-            ("walls + second kick", c.gather.seconds()),
-        ];
-        let counted: f64 = stages.iter().map(|s| s.1).sum();
-        stages.push(("other (outside the timers)", self.wall_s - counted));
-        let mut out = format!(
-            "stage timers, scene {} ({} particles), {} thread(s), {} steps, {:.3e} particle-steps/s with timers on",
-            self.scene,
-            self.particles,
-            self.threads,
-            self.steps,
-            self.particle_steps_per_s()
-        );
-        if let Some(r) = untimed_rate {
-            out.push_str(&format!(" ({r:.3e} in the timed run without timers)"));
-        }
-        out.push('\n');
-        for (name, s) in stages {
-            out.push_str(&format!(
-                "  {name:<32} {s:>9.4} s {:>10.2} us/step {:>6.1} %  {:>7.1} ns/particle-step\n",
-                s / steps * 1e6,
-                s / self.wall_s * 100.0,
-                s / (steps * self.particles as f64) * 1e9
-            ));
-        }
-        let rb = c.rebuilds.max(1);
-        out.push_str(&format!(
-            "  neighbour rebuilds {} (one per {:.0} steps, {:.1} us each)\n",
-            c.rebuilds,
-            steps / rb as f64,
-            c.neighbour_rebuild.seconds() / rb as f64 * 1e6
-        ));
-        out
-    }
 }
 
 /// Runs `steps` steps of a clone of `world` on `threads` threads with the stage timers on.
@@ -503,51 +459,6 @@ pub fn run_bench(
         }
     }
     Ok(report)
-}
-
-/// Header of the aligned table printed by `dembreak bench` (see [`table_row`]).
-pub fn table_header() -> String {
-    format!(
-        "{:<5} {:>6} {:>6} {:>4} {:>7} {:>9} {:>6} {:>12} {:>13} {:>11} {:>9} {:>9} {:>8}",
-        "scene",
-        "N",
-        "dmax/d",
-        "thr",
-        "steps",
-        "wall s",
-        "cpu %",
-        "p-steps/s",
-        "p-steps/cpu-s",
-        "contacts/s",
-        "cont/part",
-        "end MPa",
-        "rebuilds"
-    )
-}
-
-/// One aligned table row (`cpu %` = cpu_s / (threads × wall_s): the share of its cores the
-/// run actually got).
-pub fn table_row(r: &BenchResult) -> String {
-    format!(
-        "{:<5} {:>6} {:>6.1} {:>4} {:>7} {:>9.3} {:>6} {:>12.3e} {:>13} {:>11.3e} {:>9.2} {:>9.3} {:>8}",
-        r.scene,
-        r.particles,
-        r.size_ratio,
-        r.threads,
-        r.steps,
-        r.wall_s,
-        r.cpu_s.map_or("-".to_string(), |c| format!(
-            "{:.0}",
-            100.0 * c / (r.wall_s * r.threads as f64)
-        )),
-        r.particle_steps_per_s,
-        r.particle_steps_per_cpu_s
-            .map_or("-".to_string(), |c| format!("{c:.3e}")),
-        r.contacts_per_s,
-        r.mean_contacts,
-        r.end_stress_pa / 1e6,
-        r.rebuilds
-    )
 }
 
 impl BenchResult {

@@ -1,6 +1,8 @@
 //! `dembreak bench`: its flags, the mode they choose (resolved once, [`BenchMode::resolve`]),
-//! and the run and rendering of each mode. The timing itself is [`crate::bench`]'s.
+//! and the run and rendering of each mode. The timing itself is [`crate::bench`]'s, the
+//! tables [`super::bench_tables`]'s.
 
+use super::bench_tables;
 use crate::bench::{self, BenchOptions, CrushOptions, Scene};
 use crate::error::Error;
 use crate::scenes;
@@ -312,9 +314,9 @@ pub fn run(a: &BenchArgs, command: &str) -> Result<(), Error> {
                 let r = bench::run_crush(opts, |l| eprintln!("{l}"))?;
                 if json {
                     println!("{}", json_line(&r));
-                    eprint!("{}", bench::crush_table(&r));
+                    eprint!("{}", bench_tables::crush_table(&r));
                 } else {
-                    print!("{}", bench::crush_table(&r));
+                    print!("{}", bench_tables::crush_table(&r));
                 }
                 results.push(r);
             }
@@ -337,7 +339,7 @@ pub fn run(a: &BenchArgs, command: &str) -> Result<(), Error> {
                     p.scene, p.particles, p.vm_hwm_kib
                 )
             })?;
-            print!("{}", bench::memory_table(&pts));
+            print!("{}", bench_tables::memory_table(&pts));
             write_json_out(
                 &a.json_out,
                 serde_json::json!({
@@ -365,7 +367,7 @@ pub fn run(a: &BenchArgs, command: &str) -> Result<(), Error> {
                     r.round, r.label, r.ns_per_particle_step
                 )
             })?;
-            print!("{}", bench::features_table(&runs));
+            print!("{}", bench_tables::features_table(&runs));
             write_json_out(
                 &a.json_out,
                 serde_json::json!({"command": command, "scene": scene.key(), "threads": threads, "features": runs}),
@@ -373,13 +375,13 @@ pub fn run(a: &BenchArgs, command: &str) -> Result<(), Error> {
         }
         BenchMode::Rounds { options, rounds } => {
             if !json {
-                println!("{}", bench::table_header());
+                println!("{}", bench_tables::table_header());
             }
             let series = bench::run_rounds(&options, rounds, |k, r| {
                 if json {
                     println!("{}", json_line(r));
                 } else {
-                    println!("{} (round {k})", bench::table_row(r));
+                    println!("{} (round {k})", bench_tables::table_row(r));
                 }
             })?;
             let text = rounds_text(&series, &options.threads);
@@ -395,7 +397,7 @@ pub fn run(a: &BenchArgs, command: &str) -> Result<(), Error> {
         }
         BenchMode::Once { options } => {
             if !json {
-                println!("{}", bench::table_header());
+                println!("{}", bench_tables::table_header());
             }
             let mut profiles = Vec::new();
             let report = bench::run_bench(
@@ -404,11 +406,11 @@ pub fn run(a: &BenchArgs, command: &str) -> Result<(), Error> {
                     if json {
                         println!("{}", json_line(r));
                     } else {
-                        println!("{}", bench::table_row(r));
+                        println!("{}", bench_tables::table_row(r));
                     }
                 },
                 |p, base| {
-                    let t = p.table(base);
+                    let t = bench_tables::profile_table(p, base);
                     if json {
                         eprint!("{t}");
                     } else {
@@ -429,18 +431,18 @@ pub fn run(a: &BenchArgs, command: &str) -> Result<(), Error> {
 
 /// The tables after the rounds: series, scaling and size range per thread count, speed-up.
 fn rounds_text(series: &[bench::Series], threads: &[usize]) -> String {
-    let mut text = format!("\n{}", bench::series_table(series));
+    let mut text = format!("\n{}", bench_tables::series_table(series));
     for t in threads {
         for tab in [
-            bench::scaling_table(series, *t),
-            bench::size_range_table(series, *t),
+            bench_tables::scaling_table(series, *t),
+            bench_tables::size_range_table(series, *t),
         ] {
             if !tab.is_empty() {
                 text.push_str(&format!("\n{tab}"));
             }
         }
     }
-    let sp = bench::speedup_table(series);
+    let sp = bench_tables::speedup_table(series);
     if !sp.is_empty() {
         text.push_str(&format!("\n{sp}"));
     }

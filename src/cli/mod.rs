@@ -1,5 +1,6 @@
 //! The `dembreak` command line in one place: [`Cli`] parses, [`run`] dispatches each
-//! subcommand to the library, [`render`] turns what the library returns into text, and the
+//! subcommand to the library, [`render`] turns what the library returns into text (the
+//! benchmarks' tables: [`bench_tables`], beside the bench flags of [`bench`]), and the
 //! [`Error`] of a failed command chooses the exit status by its kind: 0 success, 1 a
 //! simulation failed or stopped on an error, 2 bad input or a refused folder
 //! ([`crate::ErrorKind`]). The library itself prints nothing of its own here and returns
@@ -7,6 +8,7 @@
 //! ([`crate::bench`]). `src/main.rs` only calls [`main`].
 
 pub mod bench;
+pub mod bench_tables;
 pub mod render;
 
 use crate::analysis;
@@ -314,7 +316,7 @@ pub fn summary(dir: &Path, json: bool) -> Result<String, Error> {
     if sims.is_empty() {
         return Ok(format!("no simulation files (*.h5) in {}\n", dir.display()));
     }
-    Ok(analysis::summary_table(&sims, &groups))
+    Ok(render::summary_table(&sims, &groups))
 }
 
 /// `dembreak sim SCENE.yaml [--out DIR]`: one simulation of a scene file, one line per stage;

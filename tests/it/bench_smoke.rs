@@ -303,7 +303,7 @@ fn features_numerically_zero_follow_the_off_trajectory() {
     assert!(w.params.local_damping > 0.0);
     let runs = bench::run_features(Scene::Peer857, 1, 5, 0, 1, |_| {}).unwrap();
     assert_eq!(runs.len(), V::ALL.len());
-    assert!(bench::features_table(&runs).contains("all four physics"));
+    assert!(dembreak::cli::bench_tables::features_table(&runs).contains("all four physics"));
 }
 
 #[test]
@@ -341,7 +341,7 @@ fn rounds_spreads_fits_and_memory_probe() {
             s.mean_contacts
         );
     }
-    let t = bench::scaling_table(&series, 1);
+    let t = dembreak::cli::bench_tables::scaling_table(&series, 1);
     assert!(
         t.contains("scaling with N") && t.lines().count() == 4,
         "{t}"
