@@ -35,8 +35,9 @@
 //! scheme, one force record per pair summed per particle in ascending pair order: pairs that
 //! do not touch added exact zeros to sums that start at +0.)
 //!
-//! Every pair also leaves its [`PairForce`] record (zero when not touching) for the analyses
-//! that read contacts after a step (particle stresses, energies, contact counts).
+//! Every pair also leaves its [`PairForce`](crate::geometry::pairs::PairForce) record (zero
+//! when not touching) for the analyses that read contacts after a step (particle stresses,
+//! energies, contact counts).
 //!
 //! **Walls and particles.** Then, per fixed chunk of particles in parallel: the wall contacts
 //! (wall by wall, testing only the particles listed near the wall at the last neighbour-list
@@ -80,7 +81,8 @@ use finish::{ChunkFlag, WallAcc};
 use segments::Segments;
 
 /// The contact law of the pass: the `World`'s law, whose kernels the pass calls through
-/// [`ContactModel`] (a second law is a new type implementing it, and this alias).
+/// [`ContactModel`](crate::dynamics::contact_model::ContactModel) (a second law is a new type
+/// implementing it, and this alias).
 pub(crate) type Law = crate::dynamics::ContactLaw;
 
 /// Particles per parallel task in the integration and gather passes.
