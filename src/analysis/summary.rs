@@ -622,8 +622,12 @@ fn set_fractal(out: &mut SimulationSummary, f: &FractalFit) {
     out.fractal_intercept = Some(f.intercept);
 }
 
-/// The `*.h5` files of a folder (not its subfolders, not hidden files), sorted by name.
+/// The `*.h5` files of a folder (not its subfolders, not hidden files), sorted by name; a path
+/// that is a file is taken as the one simulation file.
 pub fn simulation_files(dir: &Path) -> Result<Vec<PathBuf>, Error> {
+    if dir.is_file() {
+        return Ok(vec![dir.to_path_buf()]);
+    }
     let rd = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
     let mut files: Vec<PathBuf> = rd
         .filter_map(|e| e.ok())

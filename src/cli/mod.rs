@@ -98,9 +98,10 @@ pub enum Command {
     },
     /// Times the benchmark oedometer scenes (see docs/benchmark.md).
     Bench(Box<bench::BenchArgs>),
-    /// Metrics of every simulation of a campaign folder (see docs/analysis.md).
+    /// Metrics of every simulation of a campaign folder, or of one simulation file (see
+    /// docs/analysis.md).
     Summary {
-        /// Campaign output folder (its *.h5 files).
+        /// Campaign output folder (its *.h5 files), or one simulation's HDF5 file.
         dir: PathBuf,
         /// A JSON array instead of a table.
         #[arg(long)]

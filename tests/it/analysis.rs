@@ -701,6 +701,18 @@ fn summary_of_synthetic_files_has_the_keys_and_the_known_answers() {
         assert!(table.contains(&t.name));
     }
     assert!(table.contains("q-m3.3 (2 seeds)"));
+    // One file alone gives the one object the folder gave for it.
+    let one: serde_json::Value = serde_json::from_str(
+        &summary_main(&dir.join(format!("{}.h5", truth[0].name)), true).unwrap(),
+    )
+    .unwrap();
+    let one = one.as_array().unwrap();
+    assert_eq!(one.len(), 1);
+    let in_folder = sims
+        .iter()
+        .find(|o| o["name"] == truth[0].name.as_str())
+        .unwrap();
+    assert_eq!(&one[0], *in_folder);
     // An empty folder gives an empty array; a missing one an error.
     let empty = scratch("summary-empty");
     assert_eq!(summary_main(&empty, true).unwrap().trim(), "[]");
