@@ -1,7 +1,7 @@
 //! Reproduces a failed stage of a campaign simulation and traces the particle that failed.
 //! Usage: cargo run --release -p dembreak-tools --bin escape -- CAMPAIGN.yaml SIM_NAME TARGET_MPA ID
-//! Runs SIM_NAME to the recorded stage at TARGET_MPA (checkpoint /tmp/escape-<SIM>.ckpt, reused
-//! when present), then replays the next stage round by round (equilibrium, breakage,
+//! Runs SIM_NAME to the recorded stage at TARGET_MPA (checkpoint escape-<SIM>.ckpt in the
+//! system's temporary folder, reused when present), then replays the next stage round by round (equilibrium, breakage,
 //! separation) and prints particle ID's state every 20 steps of the round in which it fails.
 use dembreak::campaign::Campaign;
 use dembreak::oedometer::sample::WALL_CYLINDER;
@@ -53,7 +53,7 @@ fn main() {
     let spec = c.simulations.iter().find(|s| s.name == a[2]).unwrap();
     let target: f64 = a[3].parse::<f64>().unwrap() * 1e6;
     let id: u64 = a[4].parse().unwrap();
-    let ck = std::path::PathBuf::from(format!("/tmp/escape-{}.ckpt", a[2]));
+    let ck = std::env::temp_dir().join(format!("escape-{}.ckpt", a[2]));
     let mut sim = if ck.exists() {
         Simulation::load_checkpoint(&ck).unwrap()
     } else {
