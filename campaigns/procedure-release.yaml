@@ -6,7 +6,9 @@
 # diameter (breakage.release, docs/physics.md); the ramp keys are written out here and act
 # only under `ramp`. Variants: the release alone, with the fragment's stress left without its
 # sibling's contact, and with the paper's loop read plainly (platen held in the rounds, checks
-# at rest, the target re-applied when a check finds nothing).
+# at rest, the target re-applied when a check finds nothing); and that last one with the fines'
+# inertia scaled below 0.1 mm (numerics.fines_inertia_diameter), so that the time step no
+# longer follows the finest fragment: what the sample does past the time-step guard.
 # Run: dembreak run campaigns/procedure-release.yaml --out RUN_DIR --sim NAME (resumable);
 # the table: scripts/studies/procedure_table.py (results/procedure/).
 name: procedure-release
@@ -57,3 +59,4 @@ variants:
   ramp-exclude: {breakage.release.mode: ramp, procedure.sibling_contact: exclude}
   ramp-rest-exclude: {breakage.release.mode: ramp, procedure.round_platen: hold, procedure.check: at_rest, procedure.sibling_contact: exclude}
   paper-rest-exclude: {procedure.round_platen: hold, procedure.check: at_rest, procedure.sibling_contact: exclude}
+  ramp-rest-exclude-fines: {breakage.release.mode: ramp, procedure.round_platen: hold, procedure.check: at_rest, procedure.sibling_contact: exclude, numerics.fines_inertia_diameter: 1.0e-4}
