@@ -33,6 +33,7 @@ use crate::campaign::expand::apply_settings;
 use crate::counters::Counters;
 use crate::error::Error;
 use crate::oedometer::config::CapBasis;
+use crate::oedometer::search_trace::{summarize, SearchGroup};
 use crate::oedometer::snapshot::{series_row, snapshot};
 use crate::oedometer::{SceneConfig, Simulation};
 use serde::Serialize;
@@ -129,6 +130,10 @@ pub struct CrushOptions {
     /// Segments of the pair-force pass whatever `threads` (default `None`: one per thread;
     /// [`crate::pipeline::World::set_pair_segments`]). Changes the cost, not the results.
     pub segments: Option<usize>,
+    /// Record where the equilibrium searches' steps go
+    /// ([`crate::oedometer::search_trace`]; default false). Changes neither the results nor
+    /// the steps; adds a kinetic-energy sum per check (every `loading.check_interval` steps).
+    pub search_trace: bool,
 }
 
 impl Default for CrushOptions {
@@ -139,6 +144,7 @@ impl Default for CrushOptions {
             settings: Vec::new(),
             checkpoint: checkpoint_dir().join("crush.ckpt"),
             segments: None,
+            search_trace: false,
         }
     }
 }
@@ -278,6 +284,9 @@ pub struct CrushResult {
     pub end_void_ratio: f64,
     /// `N/broken/e` at the end: equal for any thread count.
     pub fingerprint: String,
+    /// Where the equilibrium searches' steps went, by kind of search (with
+    /// [`CrushOptions::search_trace`]; `null` without).
+    pub searches: Option<Vec<SearchGroup>>,
 }
 
 /// Runs the crushing benchmark: loads the checkpoint, applies the settings, runs the stages
@@ -302,6 +311,7 @@ pub fn run_crush(
         sim.config = cfg;
     }
     sim.world.set_pair_segments(opts.segments);
+    sim.search_trace = opts.search_trace.then(Vec::new);
     sim.config.stop.max_stress = f64::INFINITY;
     sim.config.stop.max_particles = usize::MAX;
     sim.config.stop.wall_clock_s = None;
@@ -429,5 +439,6 @@ pub fn run_crush(
         end_sigma_v_pa: sim.sigma_v(),
         end_void_ratio: e,
         fingerprint: format!("N {} broken {} e {e:.12}", p.len(), sim.n_broken),
+        searches: sim.search_trace.as_deref().map(summarize),
     })
 }

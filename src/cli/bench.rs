@@ -81,6 +81,12 @@ pub struct BenchArgs {
     /// threads the tasks run in turn, which times the two-phase scheme's own cost on one core.
     #[arg(long, value_name = "N")]
     pub segments: Option<usize>,
+    /// Crushing benchmark: record where the equilibrium searches' steps go (steps to the
+    /// stress and the unbalanced-force tolerances, to the kinetic energy's peak, which
+    /// tolerance binds, the platen at its speed cap), by kind of search. Changes neither the
+    /// results nor the steps.
+    #[arg(long)]
+    pub search_trace: bool,
 }
 
 /// What `dembreak bench` does. The flags choose one mode, the first that applies in the order
@@ -194,6 +200,11 @@ impl BenchMode {
                 "--segments {n}: applies to the crushing benchmark only (--scene crush)"
             )));
         }
+        if a.search_trace {
+            return Err(Error::Input(
+                "--search-trace: applies to the crushing benchmark only (--scene crush)".into(),
+            ));
+        }
         if let Some(key) = &a.memory_child {
             return Ok(Self::MemoryChild {
                 scene: one_scene(key)?,
@@ -263,6 +274,7 @@ impl BenchMode {
                     o.checkpoint = c.clone();
                 }
                 o.segments = a.segments;
+                o.search_trace = a.search_trace;
                 o
             })
             .collect();

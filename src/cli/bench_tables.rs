@@ -166,6 +166,24 @@ pub fn crush_table(r: &CrushResult) -> String {
             share(sp.segment_balance)
         ));
     }
+    for g in r.searches.iter().flatten() {
+        let m = |x: Option<f64>| x.map_or("-".into(), |x| format!("{x:.0}"));
+        out.push_str(&format!(
+            "  searches {:<11} {:>4}, {:>8} steps, median {:.0} (to stress {}, to unbalanced {}, KE peak at {:.0}); bound by stress {}, unbalanced {}, both {}, not reached {}; platen at its cap at {:.1} % of the checks\n",
+            g.group,
+            g.searches,
+            g.steps,
+            g.median_steps,
+            m(g.median_steps_to_stress),
+            m(g.median_steps_to_unbalanced),
+            g.median_steps_to_ke_peak,
+            g.bound_by_stress,
+            g.bound_by_unbalanced,
+            g.bound_by_both,
+            g.not_reached,
+            100.0 * g.speed_cap_share
+        ));
+    }
     out.push_str(&format!(
         "  end: sigma_v {:.3} MPa, e {:.4}; fingerprint {}\n",
         r.end_sigma_v_pa / 1e6,

@@ -14,6 +14,7 @@ use super::checkpoint_layout5::{Checkpoint5, Checkpoint6};
 use super::config::{CapBasis, ReleaseConfig, ReleaseMode, SceneConfig};
 use super::procedure::{RoundCheck, RoundPlaten, SiblingContact};
 use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
+use super::search_trace::{SearchKind, SearchTrace};
 use crate::breakage::fragment::{fragment_particles, sibling_overlap, ParentGrain};
 use crate::breakage::inherit::inherited_overlaps;
 use crate::breakage::{principal_stresses, WeibullStrength};
@@ -184,6 +185,9 @@ pub struct Simulation {
     /// The breakage record: one row per broken grain since the start, in the order of
     /// breakage (`/breakage` of the HDF5 file).
     pub breakage: Vec<BreakageRow>,
+    /// The record of every equilibrium search ([`SearchTrace`]) when `Some`; `None` (the
+    /// default, also after loading a checkpoint) records nothing. Not saved in checkpoints.
+    pub search_trace: Option<Vec<SearchTrace>>,
 }
 
 /// Everything a simulation needs to continue exactly where it stopped.
@@ -322,6 +326,7 @@ impl Simulation {
             prep,
             stage: None,
             breakage: Vec::new(),
+            search_trace: None,
         })
     }
 
@@ -360,6 +365,7 @@ impl Simulation {
             prep: c.prep,
             stage: c.stage,
             breakage: c.breakage,
+            search_trace: None,
         })
     }
 
@@ -489,44 +495,97 @@ impl Simulation {
         deadline: Option<Instant>,
     ) -> Result<Equilibrium, StepError> {
         let l = self.config.loading.clone();
+        let mut trace = self
+            .search_trace
+            .is_some()
+            .then(|| SearchTrace::start(SearchKind::Rest, true));
+        let mut ke_peak = f64::NEG_INFINITY;
         let mut steps = 0u64;
-        loop {
+        let eq = loop {
             self.platen_steps(l.check_interval, mode)?;
             steps += l.check_interval;
-            if self.world.unbalanced_force_ratio() <= l.unbalanced_force_tolerance {
-                return Ok(Equilibrium::Reached);
+            let ufr_ok = self.world.unbalanced_force_ratio() <= l.unbalanced_force_tolerance;
+            if let Some(t) = trace.as_mut() {
+                let ke = self.world.particles.kinetic_energy_integrated();
+                t.check(steps, false, ufr_ok, ke, &mut ke_peak, self.platen_at_cap());
+            }
+            if ufr_ok {
+                break Equilibrium::Reached;
             }
             if steps >= l.max_equilibrium_steps {
-                return Ok(Equilibrium::StepLimit);
+                break Equilibrium::StepLimit;
             }
             if deadline.is_some_and(|d| Instant::now() > d) {
-                return Ok(Equilibrium::Deadline);
+                break Equilibrium::Deadline;
             }
+        };
+        self.push_search(trace, eq);
+        Ok(eq)
+    }
+
+    /// Whether the top platen moves at `loading.max_platen_speed` (the servo's cap).
+    fn platen_at_cap(&self) -> bool {
+        self.world.walls[WALL_TOP].velocity[2].abs() >= self.config.loading.max_platen_speed
+    }
+
+    /// Adds a finished search to [`Simulation::search_trace`] (nothing when it is off).
+    fn push_search(&mut self, trace: Option<SearchTrace>, eq: Equilibrium) {
+        if let (Some(mut t), Some(all)) = (trace, self.search_trace.as_mut()) {
+            t.reached = eq == Equilibrium::Reached;
+            all.push(t);
         }
     }
 
     /// Runs the servo until equilibrium, the step limit `loading.max_equilibrium_steps` or the
     /// wall-clock `deadline`, and says which ended it.
     pub fn equilibrate(&mut self, deadline: Option<Instant>) -> Result<Equilibrium, StepError> {
+        self.equilibrate_after(deadline, false)
+    }
+
+    /// [`Simulation::equilibrate`], recorded in the search trace as following a breakage
+    /// round when `after_round`.
+    fn equilibrate_after(
+        &mut self,
+        deadline: Option<Instant>,
+        after_round: bool,
+    ) -> Result<Equilibrium, StepError> {
         let l = self.config.loading.clone();
+        let mut trace = self
+            .search_trace
+            .is_some()
+            .then(|| SearchTrace::start(SearchKind::Target, after_round));
+        let mut ke_peak = f64::NEG_INFINITY;
         let mut steps = 0u64;
-        loop {
+        let eq = loop {
             self.servo_steps(l.check_interval)?;
             steps += l.check_interval;
             let sigma = self.sigma_v();
             let ufr = self.world.unbalanced_force_ratio();
-            if (sigma - self.target).abs() <= l.stress_tolerance * self.target
-                && ufr <= l.unbalanced_force_tolerance
-            {
-                return Ok(Equilibrium::Reached);
+            let stress_ok = (sigma - self.target).abs() <= l.stress_tolerance * self.target;
+            let ufr_ok = ufr <= l.unbalanced_force_tolerance;
+            if let Some(t) = trace.as_mut() {
+                let ke = self.world.particles.kinetic_energy_integrated();
+                t.check(
+                    steps,
+                    stress_ok,
+                    ufr_ok,
+                    ke,
+                    &mut ke_peak,
+                    self.platen_at_cap(),
+                );
+            }
+            if stress_ok && ufr_ok {
+                break Equilibrium::Reached;
             }
             if steps >= l.max_equilibrium_steps {
-                return Ok(Equilibrium::StepLimit);
+                break Equilibrium::StepLimit;
             }
             if deadline.is_some_and(|d| Instant::now() > d) {
-                return Ok(Equilibrium::Deadline);
+                break Equilibrium::Deadline;
             }
-        }
+        };
+        self.push_search(trace, eq);
+        Ok(eq)
     }
 
     /// Slots of the particles at or above their strength, each with its minor principal
@@ -837,10 +896,13 @@ impl Simulation {
         // other checks after a round, only once such a check has found nothing. (A stage
         // resumed mid-way resumes after a round, so `rounds` alone says which.)
         let mut at_target = prog.rounds == 0 || proc.check == RoundCheck::Equilibrium;
+        // Whether a breakage round came just before the next search (the search trace's
+        // `after_round`).
+        let mut after_round = prog.rounds > 0;
         loop {
             let t = self.world.counters.start();
             let eq = if at_target {
-                self.equilibrate(deadline)?
+                self.equilibrate_after(deadline, after_round)?
             } else if proc.check == RoundCheck::AtRest {
                 self.settle(proc.round_platen, deadline)?
             } else {
@@ -863,6 +925,7 @@ impl Simulation {
                 }
                 // Nothing broke in the relaxed state: re-apply the stress, check again.
                 at_target = true;
+                after_round = false;
                 continue;
             }
             let t = self.world.counters.start();
@@ -886,6 +949,7 @@ impl Simulation {
             }
             self.world.counters.add_since(t, |c| &mut c.separation);
             prog.rounds += 1;
+            after_round = true;
             at_target = proc.check == RoundCheck::Equilibrium;
             // The particle-count and time-step limits end the stage at once (recorded
             // without equilibrium): each further round of a comminution cascade would cost

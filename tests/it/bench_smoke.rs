@@ -373,6 +373,32 @@ fn the_crushing_benchmark_starts_from_its_shipped_checkpoint_and_accounts_for_it
     )
     .unwrap();
     assert_eq!(one.fingerprint, two.fingerprint);
+    assert!(one.searches.is_none());
+    // The search trace leaves the run as it was, and accounts for every equilibration step.
+    let traced = bench::run_crush(
+        &bench::CrushOptions {
+            search_trace: true,
+            ..opts.clone()
+        },
+        |_| {},
+    )
+    .unwrap();
+    assert_eq!(traced.fingerprint, one.fingerprint);
+    assert_eq!(traced.steps, one.steps);
+    let groups = traced.searches.as_ref().unwrap();
+    println!("{}", dembreak::cli::bench_tables::crush_table(&traced));
+    let traced_steps: u64 = groups.iter().map(|g| g.steps).sum();
+    assert_eq!(traced_steps, traced.equilibrate_steps);
+    let searches: usize = groups.iter().map(|g| g.searches).sum();
+    // One search per round and the stage's first (the default loop checks at the target).
+    assert_eq!(searches as u64, traced.rounds + 1);
+    for g in groups {
+        assert_eq!(
+            g.bound_by_stress + g.bound_by_unbalanced + g.bound_by_both + g.not_reached,
+            g.searches
+        );
+        assert!((0.0..=1.0).contains(&g.speed_cap_share));
+    }
     for r in [&one, &two] {
         assert_eq!(r.stages, 1);
         assert!((r.end_target_pa - r.start_target_pa - 125e3).abs() < 1e-6);
