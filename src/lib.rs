@@ -15,6 +15,7 @@
 //! - [`cli`]: the `dembreak` command line (parse, dispatch, render, exit status);
 //! - [`analysis`]: metrics of finished simulations read from their HDF5 files (`dembreak summary`);
 //! - [`counters`]: timing of each stage;
+//! - [`stats`]: order statistics (the median) shared by the measures and the records;
 //! - [`error`]: the typed errors (a value outside what is allowed, bad input or a failed
 //!   simulation, which chooses the exit status).
 //!
@@ -35,6 +36,7 @@ pub mod math;
 pub mod oedometer;
 pub mod pipeline;
 pub mod scenes;
+pub mod stats;
 
 pub use dynamics::{IntegrationParameters, Material, ParticleSet};
 pub use error::{Error, ErrorKind, InvalidValue};

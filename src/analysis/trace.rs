@@ -13,6 +13,7 @@
 //! Definitions and method: `docs/analysis.md`, "The breakage record".
 
 use crate::io::{BreakageRow, PartnerKind};
+use crate::stats::median;
 use serde::Serialize;
 use std::collections::HashMap;
 
@@ -108,22 +109,6 @@ pub struct BreakageTrace {
     pub fine_coordination_mean: Option<f64>,
     /// The same measures per generation, in increasing generation (those with rows only).
     pub by_generation: Vec<GenerationTrace>,
-}
-
-/// Median of `v` (the mean of the two middle values for an even count); `None` when empty.
-/// NaN values are left out.
-pub fn median(v: impl IntoIterator<Item = f64>) -> Option<f64> {
-    let mut v: Vec<f64> = v.into_iter().filter(|x| !x.is_nan()).collect();
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
 }
 
 /// Share of `rows` for which `f` holds; `None` when there are none.
@@ -438,13 +423,5 @@ mod tests {
         assert_eq!(t.by_generation[3].char_over_strength_median, 2.0);
         assert_eq!(t.by_generation[4].coordination_mean, 7.0);
         assert!(breakage_trace(&[], 1e-4).by_generation.is_empty());
-    }
-
-    #[test]
-    fn the_median_of_odd_even_and_nan_holding_samples() {
-        assert_eq!(median([3.0, 1.0, 2.0]), Some(2.0));
-        assert_eq!(median([4.0, 1.0, 2.0, 3.0]), Some(2.5));
-        assert_eq!(median([f64::NAN, 5.0]), Some(5.0));
-        assert_eq!(median(std::iter::empty()), None);
     }
 }

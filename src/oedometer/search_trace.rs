@@ -8,6 +8,7 @@
 //! those of the checks, so they are multiples of `check_interval`; they depend on the state
 //! alone, not on the machine's speed, so they can be measured on a loaded machine.
 
+use crate::stats::median;
 use serde::Serialize;
 
 /// Which search it was.
@@ -139,19 +140,6 @@ pub struct SearchGroup {
     pub speed_cap_share: f64,
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
-}
-
 /// Whether a search belongs to a group.
 type Selects = fn(&SearchTrace) -> bool;
 
@@ -179,20 +167,15 @@ pub fn summarize(traces: &[SearchTrace]) -> Vec<SearchGroup> {
                 group: name,
                 searches: g.len(),
                 steps: g.iter().map(|t| t.steps).sum(),
-                median_steps: median(g.iter().map(|t| t.steps as f64).collect())?,
+                median_steps: median(g.iter().map(|t| t.steps as f64))?,
                 median_steps_to_stress: median(
-                    g.iter()
-                        .filter_map(|t| t.steps_to_stress.map(|s| s as f64))
-                        .collect(),
+                    g.iter().filter_map(|t| t.steps_to_stress.map(|s| s as f64)),
                 ),
                 median_steps_to_unbalanced: median(
                     g.iter()
-                        .filter_map(|t| t.steps_to_unbalanced.map(|s| s as f64))
-                        .collect(),
+                        .filter_map(|t| t.steps_to_unbalanced.map(|s| s as f64)),
                 ),
-                median_steps_to_ke_peak: median(
-                    g.iter().map(|t| t.steps_to_ke_peak as f64).collect(),
-                )?,
+                median_steps_to_ke_peak: median(g.iter().map(|t| t.steps_to_ke_peak as f64))?,
                 bound_by_stress: bound("stress"),
                 bound_by_unbalanced: bound("unbalanced"),
                 bound_by_both: bound("both"),
