@@ -73,12 +73,21 @@ def finer_than(s, d_mm=1.26, at_pa=17e6):
     """Mass percent of particles finer than d_mm at the first snapshot at or past at_pa, and
     that snapshot's stress (MPa); None if the run has no such snapshot. A snapshot past the
     stress the run reached in equilibrium is the cut stage of a guard's stop, its stress a
-    transient, and does not count."""
+    transient, and does not count. Reads the summary's `snapshots[].mass_finer_1260um` where
+    it has it (d_mm 1.26), else the compact record's size classes (summaries written before
+    the key)."""
+    top = settled(s)[0] or 0.0
+    snaps = s.get("snapshots") or []
+    if d_mm == 1.26 and snaps and all("mass_finer_1260um" in q for q in snaps):
+        for q in snaps:
+            if at_pa * (1 - 1e-6) <= q["sigma_v_pa"] <= top * (1 + 1e-6):
+                m = q["mass_finer_1260um"]
+                return (None if m is None else 100 * m), q["sigma_v_pa"] / 1e6
+        return None
     if not s["_compact"]:
         return None
     with open(s["_compact"]) as f:
         c = json.load(f)
-    top = settled(s)[0] or 0.0
     for q in c["snaps"]:
         if at_pa * (1 - 1e-6) <= q["sigma"] <= top * (1 + 1e-6):
             z = q["sizes"]

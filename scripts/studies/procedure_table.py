@@ -44,6 +44,7 @@ for mpa in AT_MPA:
         (f"N<0.1mm @{mpa:g}", lambda s, m=mpa: at(s, m, "n_fine"), "%d"),
     ]
 COLUMNS += [
+    ("mass <1.26mm @17", lambda s: at(s, 17.0, "mass_finer_1260um"), "%.2f"),
     ("largest stage", lambda s: s.get("max_stage_breakages"), "%d"),
     ("at MPa", lambda s: (s.get("max_stage_breakages_sigma_pa") or float("nan")) / 1e6, "%.1f"),
     ("NCL slope", lambda s: s.get("ncl_slope"), "%.2f"),

@@ -54,6 +54,30 @@ pub struct SnapshotMetrics {
     pub finest_diameter_m: Option<f64>,
     /// Particles finer than [`FINE_DIAMETER_M`] (`None` without particle arrays).
     pub n_fine: Option<u64>,
+    /// Mass fraction of the size classes below [`PAPER_P_DIAMETER_M`]: the class of
+    /// 2 mm x 2^(-2/3) = 1.2599 mm and finer, the grains broken at least twice, from the
+    /// snapshot's `sizes` (`None` when it has no size classes). The paper's p run has more
+    /// than 0.9 at 17 MPa.
+    pub mass_finer_1260um: Option<f64>,
+}
+
+/// The diameter of the paper's statement on its p run, more than 90 % of the mass finer than
+/// 1.26 mm at 17 MPa, m: the rounded diameter of the second generation of the equal-halves
+/// split of 2 mm grains (1.2599 mm), which therefore counts as finer.
+pub const PAPER_P_DIAMETER_M: f64 = 1.26e-3;
+
+/// Mass fraction of the classes of `sizes` whose diameter is below `d` (m; classes within
+/// 1e-6 relative of `d` count as not finer); `None` without classes.
+pub fn mass_finer_than(sizes: &crate::io::SizeClasses, d: f64) -> Option<f64> {
+    (!sizes.diameter.is_empty()).then(|| {
+        sizes
+            .diameter
+            .iter()
+            .zip(&sizes.mass_fraction)
+            .filter(|(&dk, _)| dk < d * (1.0 - 1e-6))
+            .map(|(_, &m)| m)
+            .sum()
+    })
 }
 
 /// The diameter below which a grain is a fine in the summary's fine measures
@@ -573,6 +597,7 @@ fn fill_snapshots(out: &mut SimulationSummary, path: &Path, snapshots: &[u32], d
                     .filter(|&&r| 2.0 * r < FINE_DIAMETER_M)
                     .count() as u64
             }),
+            mass_finer_1260um: mass_finer_than(&snap.sizes, PAPER_P_DIAMETER_M),
         });
         last_classes = Some((cd, cn));
     }

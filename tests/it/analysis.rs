@@ -838,6 +838,23 @@ fn a_run_stopped_inside_a_stage_reports_the_stress_it_last_carried_in_equilibriu
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// The paper's p statement counts the mass of the classes below 1.26 mm: the second
+/// generation of 2 mm grains (1.2599 mm) and finer, not the first (1.5874 mm).
+#[test]
+fn the_mass_finer_than_1_26_mm_counts_the_grains_broken_at_least_twice() {
+    use dembreak::analysis::summary::{mass_finer_than, PAPER_P_DIAMETER_M};
+    let d0: f64 = 2e-3;
+    let sizes = SizeClasses {
+        diameter: (0..5).map(|k| d0 * (-(k as f64) / 3.0).exp2()).collect(),
+        mass_fraction: vec![0.4, 0.25, 0.2, 0.1, 0.05],
+        ..SizeClasses::default()
+    };
+    let m = mass_finer_than(&sizes, PAPER_P_DIAMETER_M).unwrap();
+    assert!((m - 0.35).abs() < 1e-12, "{m}");
+    assert_eq!(mass_finer_than(&sizes, 0.5e-3), Some(0.0));
+    assert_eq!(mass_finer_than(&SizeClasses::default(), 1e-3), None);
+}
+
 /// A run ended by the wall-clock guard stopped where the machine's speed put it: the summary
 /// says it is not comparable and leaves it out of its seeds' group, whose mean is then that of
 /// the runs that ended on their own limits.
