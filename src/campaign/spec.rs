@@ -2,7 +2,7 @@
 //! scene file of a single simulation.
 //!
 //! ```yaml
-//! name: quick                 # campaign name: results go to results/<name>/ by default
+//! name: quick                 # campaign name: results go to runs/<name>/ by default
 //! base:                       # a SceneConfig (docs/campaign.md lists every key)
 //!   sample: {n_particles: 857}
 //!   loading: {stress_increment: 0.5e6}
