@@ -75,8 +75,7 @@ pub fn mass_finer_than(sizes: &crate::io::SizeClasses, d: f64) -> Option<f64> {
             .iter()
             .zip(&sizes.mass_fraction)
             .filter(|(&dk, _)| dk < d * (1.0 - 1e-6))
-            .map(|(_, &m)| m)
-            .sum()
+            .fold(0.0, |acc, (_, &m)| acc + m)
     })
 }
 

@@ -851,7 +851,9 @@ fn the_mass_finer_than_1_26_mm_counts_the_grains_broken_at_least_twice() {
     };
     let m = mass_finer_than(&sizes, PAPER_P_DIAMETER_M).unwrap();
     assert!((m - 0.35).abs() < 1e-12, "{m}");
-    assert_eq!(mass_finer_than(&sizes, 0.5e-3), Some(0.0));
+    // None finer: a plain zero (not -0.0, which JSON would print as such).
+    let none = mass_finer_than(&sizes, 0.5e-3).unwrap();
+    assert!(none == 0.0 && none.is_sign_positive(), "{none}");
     assert_eq!(mass_finer_than(&SizeClasses::default(), 1e-3), None);
 }
 
