@@ -494,75 +494,40 @@ impl Simulation {
         mode: RoundPlaten,
         deadline: Option<Instant>,
     ) -> Result<Equilibrium, StepError> {
-        let l = self.config.loading.clone();
-        let mut trace = self
-            .search_trace
-            .is_some()
-            .then(|| SearchTrace::start(SearchKind::Rest, true));
-        let mut ke_peak = f64::NEG_INFINITY;
-        let mut steps = 0u64;
-        let eq = loop {
-            self.platen_steps(l.check_interval, mode)?;
-            steps += l.check_interval;
-            let ufr_ok = self.world.unbalanced_force_ratio() <= l.unbalanced_force_tolerance;
-            if let Some(t) = trace.as_mut() {
-                let ke = self.world.particles.kinetic_energy_integrated();
-                t.check(steps, false, ufr_ok, ke, &mut ke_peak, self.platen_at_cap());
-            }
-            if ufr_ok {
-                break Equilibrium::Reached;
-            }
-            if steps >= l.max_equilibrium_steps {
-                break Equilibrium::StepLimit;
-            }
-            if deadline.is_some_and(|d| Instant::now() > d) {
-                break Equilibrium::Deadline;
-            }
-        };
-        self.push_search(trace, eq);
-        Ok(eq)
-    }
-
-    /// Whether the top platen moves at `loading.max_platen_speed` (the servo's cap).
-    fn platen_at_cap(&self) -> bool {
-        self.world.walls[WALL_TOP].velocity[2].abs() >= self.config.loading.max_platen_speed
-    }
-
-    /// Adds a finished search to [`Simulation::search_trace`] (nothing when it is off).
-    fn push_search(&mut self, trace: Option<SearchTrace>, eq: Equilibrium) {
-        if let (Some(mut t), Some(all)) = (trace, self.search_trace.as_mut()) {
-            t.reached = eq == Equilibrium::Reached;
-            all.push(t);
-        }
+        self.search(SearchKind::Rest, mode, true, deadline)
     }
 
     /// Runs the servo until equilibrium, the step limit `loading.max_equilibrium_steps` or the
     /// wall-clock `deadline`, and says which ended it.
     pub fn equilibrate(&mut self, deadline: Option<Instant>) -> Result<Equilibrium, StepError> {
-        self.equilibrate_after(deadline, false)
+        self.search(SearchKind::Target, RoundPlaten::Servo, false, deadline)
     }
 
-    /// [`Simulation::equilibrate`], recorded in the search trace as following a breakage
-    /// round when `after_round`.
-    fn equilibrate_after(
+    /// An equilibrium search: steps with the platen as `mode` says, checked every
+    /// `loading.check_interval` steps, until the unbalanced-force ratio is within its
+    /// tolerance (and, for [`SearchKind::Target`], the platen stress within
+    /// `loading.stress_tolerance` of the target), the step limit or the `deadline`. Recorded
+    /// in [`Simulation::search_trace`] when it is on, as following a round when `after_round`.
+    fn search(
         &mut self,
-        deadline: Option<Instant>,
+        kind: SearchKind,
+        mode: RoundPlaten,
         after_round: bool,
+        deadline: Option<Instant>,
     ) -> Result<Equilibrium, StepError> {
         let l = self.config.loading.clone();
         let mut trace = self
             .search_trace
             .is_some()
-            .then(|| SearchTrace::start(SearchKind::Target, after_round));
+            .then(|| SearchTrace::start(kind, after_round));
         let mut ke_peak = f64::NEG_INFINITY;
         let mut steps = 0u64;
         let eq = loop {
-            self.servo_steps(l.check_interval)?;
+            self.platen_steps(l.check_interval, mode)?;
             steps += l.check_interval;
-            let sigma = self.sigma_v();
-            let ufr = self.world.unbalanced_force_ratio();
-            let stress_ok = (sigma - self.target).abs() <= l.stress_tolerance * self.target;
-            let ufr_ok = ufr <= l.unbalanced_force_tolerance;
+            let stress_ok = kind == SearchKind::Target
+                && (self.sigma_v() - self.target).abs() <= l.stress_tolerance * self.target;
+            let ufr_ok = self.world.unbalanced_force_ratio() <= l.unbalanced_force_tolerance;
             if let Some(t) = trace.as_mut() {
                 let ke = self.world.particles.kinetic_energy_integrated();
                 t.check(
@@ -574,7 +539,7 @@ impl Simulation {
                     self.platen_at_cap(),
                 );
             }
-            if stress_ok && ufr_ok {
+            if ufr_ok && (stress_ok || kind == SearchKind::Rest) {
                 break Equilibrium::Reached;
             }
             if steps >= l.max_equilibrium_steps {
@@ -584,8 +549,16 @@ impl Simulation {
                 break Equilibrium::Deadline;
             }
         };
-        self.push_search(trace, eq);
+        if let (Some(mut t), Some(all)) = (trace, self.search_trace.as_mut()) {
+            t.reached = eq == Equilibrium::Reached;
+            all.push(t);
+        }
         Ok(eq)
+    }
+
+    /// Whether the top platen moves at `loading.max_platen_speed` (the servo's cap).
+    fn platen_at_cap(&self) -> bool {
+        self.world.walls[WALL_TOP].velocity[2].abs() >= self.config.loading.max_platen_speed
     }
 
     /// Slots of the particles at or above their strength, each with its minor principal
@@ -902,7 +875,12 @@ impl Simulation {
         loop {
             let t = self.world.counters.start();
             let eq = if at_target {
-                self.equilibrate_after(deadline, after_round)?
+                self.search(
+                    SearchKind::Target,
+                    RoundPlaten::Servo,
+                    after_round,
+                    deadline,
+                )?
             } else if proc.check == RoundCheck::AtRest {
                 self.settle(proc.round_platen, deadline)?
             } else {
