@@ -7,14 +7,14 @@
 # time-step guard.
 #
 # The reference (no fines scaling) is the `paper` campaign's run of the same criterion and
-# seed, already committed (results/paper/runs/paper/): same configuration, same binary, so
+# seed, already committed (results/archive/paper-full-release/runs/paper/): same configuration, same binary, so
 # each variant is bitwise its reference until its first grain finer than d_ref appears.
 # Every `paper` run of q and p ended on the time-step guard, at 12.2-22.5 MPa, so the
 # comparison is over the stages both runs completed (scripts/studies/speed_vs_error.py
-# --reference-from results/paper/runs/paper; results/fines-scaling-paper/).
+# --reference-from results/archive/paper-full-release/runs/paper; results/fines-scaling-paper/).
 #
 # Run one simulation per core (resumable; each finished one is committed under
-# results/paper/runs/paper-fines-sweep/), with the study's binary:
+# results/archive/paper-full-release/runs/paper-fines-sweep/), with the study's binary:
 #   bash scripts/paper/paper_queue.sh BINARY campaigns/paper-fines-sweep.yaml RUN_DIR SIM...
 # or as part of the study's plan (scripts/paper/paper_plan.sh, scripts/paper/paper_plan.txt).
 name: paper-fines-sweep

@@ -2,12 +2,12 @@
 # and 2, otherwise campaigns/paper.yaml (paper release, the same numerics, 45 MPa, same guards).
 # The paper's compression law predicts an NCL slope (d log e / d log sigma_v) of 1/(2b) with
 # b = 3/m, i.e. m/6. m = 3.3 is not run again: its simulations are those of campaigns/paper.yaml
-# (same scene and seeds), which the sweep's analysis reads from results/paper/runs/.
+# (same scene and seeds), which the sweep's analysis reads from results/archive/paper-full-release/runs/.
 # With the 0.1 mm comminution limit of campaigns/paper-limit.yaml (`breakage.min_diameter`):
 # without it, q at m = 8 broke 3 507 grains in one stage at 13.75 MPa and ended on the time-step
-# guard there, so no line past yield could be fitted (results/paper/runs/paper-m-sweep-nolimit/).
+# guard there, so no line past yield could be fitted (results/archive/paper-full-release/runs/paper-m-sweep-nolimit/).
 # The limit acts only once fragments under 0.1 mm exist; for q seed 1 at m = 3.3 it left the run
-# bitwise the same to 20.6 MPa and the NCL slope at 0.304 against 0.312 (results/paper/).
+# bitwise the same to 20.6 MPa and the NCL slope at 0.304 against 0.312 (results/archive/paper-full-release/).
 # For speed only, a Verlet skin of 1.0 times the smallest diameter (`numerics.skin_factor`,
 # default 0.1; paper.yaml has it too since 2026-12-18 12:05 UTC). Once fragments of 20 um exist,
 # the default skin is 2 um and the neighbour list is rebuilt every 3-4 steps (59 % of the time
@@ -16,7 +16,7 @@
 # 0.53 times the wall time (docs/benchmark.md, "The Verlet skin in late crushing stages").
 # Run one simulation per core with
 #   bash scripts/paper/paper_queue.sh BINARY campaigns/paper-m-sweep.yaml RUN_DIR SIM...
-# (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).
+# (resumable; each finished simulation's `summary --json` goes to results/archive/paper-full-release/runs/).
 name: paper-m-sweep
 base:
   sample:

@@ -6,7 +6,7 @@
 # the paper's conclusions.
 # Run one simulation per core with
 #   bash scripts/paper/paper_queue.sh BINARY campaigns/paper-ramp.yaml RUN_DIR SIM...
-# (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).
+# (resumable; each finished simulation's `summary --json` goes to results/archive/paper-full-release/runs/).
 name: paper-ramp
 base:
   sample:

@@ -1,17 +1,30 @@
 # The paper's four simulations at the paper's scale (de Bono & McDowell 2016), with seeds:
 # 857 silica grains of 2 mm in a 20 mm cylinder, e0 = 0.75, frictionless walls, 125 kPa
 # stress increments, platen speed capped at 0.1 m/s, Weibull m = 3.3 with 41.7 MPa at 2 mm
-# (volume size effect), the paper's fragment release (`breakage.release.mode: paper`: the full
-# force of the siblings' overlap), all four criteria, seeds 1-3, to the paper's 45 MPa.
-# Numerics: density scaling x1000, dt_safety 0.2 (the default) and equilibrium tolerances 2 %,
-# which results/speed-vs-error/ found within the seed spread of a tight reference; 2000
-# separation steps (the reference's), because results/paper-separation/ found the quick
-# setting's 200 steps, under the paper's release, to move e at 15 MPa by 0.026 (1.9 times the
-# seed spread). No fines scaling. Guards: 30000 particles; a time step below 5e-8 s (the
-# paper also stopped "when the time step became uneconomical").
-# Expect many hours per simulation on one core. Run one simulation per core with
-#   bash scripts/paper/paper_queue.sh BINARY campaigns/paper.yaml RUN_DIR SIM...
-# (resumable; each finished simulation's `summary --json` goes to results/paper/runs/).
+# (volume size effect), all four criteria, seeds 1-5, to the paper's 45 MPa, no comminution
+# limit.
+#
+# The breakage loop as the paper describes it (docs/physics.md, "The stage procedure the paper
+# study runs"; measured in results/procedure/, variant `ramp-rest-exclude-fines`):
+# - "fragments, which are then allowed to move apart": the siblings' overlap is let out over
+#   1000 steps with their force capped (`breakage.release.mode: ramp`), not at once;
+# - "This continues until no further breakages occur, after which the macroscopic stress is
+#   re-applied": the platen is still during a stage's rounds (`procedure.round_platen:
+#   hold`), each check is made at rest (`procedure.check: at_rest`) and the target is
+#   re-applied only when a check finds nothing;
+# - a fragment's stress counts the grains that load it, not its sibling still being pushed
+#   away (`procedure.sibling_contact: exclude`).
+# Numerics: density scaling x1000, dt_safety 0.2, 2 % equilibrium tolerances, 2000
+# separation steps (results/speed-vs-error/, results/paper-separation/); the fines' inertia
+# scaled below 0.1 mm (numerics.fines_inertia_diameter), so that the time step stops following
+# the finest fragment: bitwise inert until the first fragment finer than 0.1 mm appears (at
+# 27-32 MPa in q), then e within 0.015 of the unscaled run at the same seed (seed sd of e
+# there 0.006-0.01; results/procedure/README.md). Guards: 30000 particles, a time step below
+# 5e-8 s (the paper also stopped "when the time step became uneconomical").
+# Run one simulation per core, resumable, each finished summary into results/paper/runs/paper/:
+#   bash scripts/paper/paper_plan.sh BINARY RUNS_DIR      (the order: scripts/paper/paper_plan.txt)
+# The study this replaces (full-force release, servo on during the rounds):
+# results/archive/paper-full-release/.
 name: paper
 base:
   sample:
@@ -38,15 +51,19 @@ base:
     size_effect: volume
     separation_steps: 2000
     release:
-      mode: paper
+      mode: ramp
+      steps: 1000
+      force_cap_factor: 1.0
+      cap_basis: stress
+  procedure:
+    round_platen: hold
+    check: at_rest
+    sibling_contact: exclude
   numerics:
     density_scale: 1000
     dt_safety: 0.2
-    # Speed only (added 2026-12-18 12:05 UTC; the runs finished before used the default 0.1):
-    # under the paper's release the skin leaves every result bit for bit the same, checked on
-    # q seed 2 of this campaign to its end (docs/benchmark.md, "The Verlet skin in late
-    # crushing stages"), and late stages run 1.9 times faster.
     skin_factor: 1.0
+    fines_inertia_diameter: 1.0e-4
   stop:
     max_stress: 45.0e6
     max_particles: 30000
@@ -54,5 +71,5 @@ base:
   output:
     snapshot_interval: 2.5e6
 criteria: [q, fmax, sigma1, p]
-seeds: [1, 2, 3]
+seeds: [1, 2, 3, 4, 5]
 weibull_moduli: [3.3]

@@ -1,7 +1,7 @@
 # Density scaling in the paper study's crushing regime: q seeds 1 and 3 of campaigns/paper.yaml with
 # density scaling x100 instead of x1000 (the time step 1/sqrt(10) as large), to 18 MPa (past
 # twice its yield of 8.6 MPa), against the committed x1000 runs
-# (results/paper/runs/paper/q-m3.3-s1.*). Everything else is paper.yaml's. One seed: the seed
+# (results/archive/paper-full-release/runs/paper/q-m3.3-s1.*). Everything else is paper.yaml's. One seed: the seed
 # spread of the x1000 runs is the noise floor. Guard: 1500 s of wall clock.
 #   dembreak run campaigns/paper-density.yaml --out runs/paper-density --threads 1 --log
 name: paper-density

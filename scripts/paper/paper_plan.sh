@@ -10,7 +10,8 @@
 #
 #   bash scripts/paper/paper_plan.sh BINARY RUNS_DIR [PLAN]
 #
-# BINARY    a copy of the study's binary (results/paper/README.md, "Commands": 54422bd)
+# BINARY    a copy of the binary of a named commit (dembreak-<commit>), so that work on the
+#           code does not change the study half-way
 # RUNS_DIR  where the run folders go: RUNS_DIR/<campaign>-a and RUNS_DIR/<campaign>-b, one per
 #           queue (not committed)
 # PLAN      the plan file (default scripts/paper/paper_plan.txt)

@@ -19,6 +19,7 @@
 #   <sim>.run.json  its compact record (scripts/compact.py: series and size classes), which
 #                   scripts/figures.py draws where the HDF5 file is gone
 #   <sim>.binary    the name of the binary that ran it
+# Runs at nice 10 (PAPER_QUEUE_NICE), so that builds and tests beside it keep their speed.
 # Needs the project's Python environment (bash scripts/setup.sh). Run two queues side by side
 # for two cores.
 set -euo pipefail
@@ -35,7 +36,7 @@ for sim in "$@"; do
     fi
     echo "[$(date -u +%FT%TZ)] $sim: start ($bin)"
     # A failed simulation is an outcome to record, not a reason to stop the queue.
-    nice -n 2 "$bin" run "$campaign" --out "$dir" --sim "$sim" --log --threads 1 \
+    nice -n "${PAPER_QUEUE_NICE:-10}" "$bin" run "$campaign" --out "$dir" --sim "$sim" --log --threads 1 \
         >>"$dir/$sim.log" 2>&1 || true
     state=$("$bin" status "$dir" | awk -v s="$sim" '$1 == s {print $2}')
     echo "[$(date -u +%FT%TZ)] $sim: $state"

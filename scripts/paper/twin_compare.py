@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """A variant of the paper study against its twins of campaigns/paper.yaml, run by run, from
-the compact records the queue commits (results/paper/runs/<campaign>/<sim>.run.json,
+the compact records the queue commits (results/archive/paper-full-release/runs/<campaign>/<sim>.run.json,
 scripts/compact.py): `paper-fines` (the fines' inertia scaled below 0.1 mm) or `paper-limit`
 (a 0.1 mm comminution limit). Both are bitwise their twins until the first fragment under
 0.1 mm appears. For each pair: the first stage whose record differs (where the variant starts
@@ -10,7 +10,7 @@ of the `paper` runs of the same criterion (sample standard deviation of e over t
 reached that stress), the noise floor a difference is read against.
 
 Usage: scripts/python scripts/paper/twin_compare.py [RUNS_DIR [VARIANT]]   (defaults
-results/paper/runs and paper-fines; Markdown on stdout). The seed spread also takes the
+results/archive/paper-full-release/runs and paper-fines; Markdown on stdout). The seed spread also takes the
 unfinished `paper` runs of RUNS_DIR/../progress/paper/, and a variant run not finished yet is
 read from RUNS_DIR/../progress/VARIANT/, over the stages they completed. Rows short of
 equilibrium are left out. The wall times compare only where both runs ran on the same machine
@@ -58,7 +58,7 @@ def first_difference(a, b):
 
 
 def main():
-    root = sys.argv[1] if len(sys.argv) > 1 else "results/paper/runs"
+    root = sys.argv[1] if len(sys.argv) > 1 else "results/archive/paper-full-release/runs"
     variant = sys.argv[2] if len(sys.argv) > 2 else "paper-fines"
     # Finished variant runs (runs/), else the stages an unfinished one completed (progress/).
     done = sorted(glob.glob(os.path.join(root, variant, "*.run.json")))

@@ -16,7 +16,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from dembreak_py import nearest  # noqa: E402
 
 SEEDS = [1, 3]
-X1000 = "results/paper/runs/paper/q-m3.3-s{}.run.json"
+X1000 = "results/archive/paper-full-release/runs/paper/q-m3.3-s{}.run.json"
 X100 = "results/paper-density/q-m3.3-s{}-x100.run.json"
 
 

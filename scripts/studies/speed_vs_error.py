@@ -10,11 +10,11 @@ with the reference of the same criterion and seed); the plot shows the first cri
 
 Reads DIR/manifest.json, DIR/summary.json (written by `dembreak summary DIR --json`) and the
 /series of every DIR/<name>.h5. A DIR without manifest.json is a folder of committed records
-(as scripts/paper/paper_queue.sh writes them under results/paper/runs/<campaign>/): per
+(as scripts/paper/paper_queue.sh writes them under results/archive/paper-full-release/runs/<campaign>/): per
 simulation <name>.json (`dembreak summary --json` of its file) and <name>.run.json (scripts/compact.py),
 the variant read from the name, `<criterion>-m<modulus>-s<seed>-<variant>`.
 --reference-from REFDIR takes the reference runs from such a folder of another campaign (the
-simulations without a variant label, e.g. results/paper/runs/paper): every seed of the criteria
+simulations without a variant label, e.g. results/archive/paper-full-release/runs/paper): every seed of the criteria
 and Weibull moduli of DIR, paired with DIR's runs by seed; they get the label of --reference. Writes into OUT (default DIR):
   table.md    one row per variant: speed-up and errors against the reference, mean over the
               seeds that both finished, with the seed-to-seed spread of the reference beside;
