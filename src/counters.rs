@@ -146,6 +146,9 @@ pub struct Counters {
     pub steps: u64,
     /// Sum over the steps of the number of particles stepped (particle-steps).
     pub particle_steps: u64,
+    /// Steps at which the fines' impact guard bound some fine's inertia factor
+    /// ([`crate::pipeline::World::set_fines_impact_guard`]).
+    pub fines_bounded_steps: u64,
 }
 
 impl Counters {

@@ -9,7 +9,11 @@
 //! the binary before `numerics.sort_after_breakage`).
 //!
 //! Added so far: `numerics.sort_after_breakage` (2026-12-21) and the section `procedure`
-//! (2026-12-22), each left out while at its default.
+//! (2026-12-22), each left out while at its default; `numerics.fines_impact_guard`
+//! (2026-12-22), left out where it changes nothing or is off, the runs before it: without
+//! fines scaling, or with the guard off. With fines scaling and the guard on (its default) it
+//! enters the hash, so that a folder of fines-scaled runs made before the guard is not
+//! continued with it.
 //!
 //! The views below serialise the fields of [`SceneConfig`] and [`NumericsConfig`] in their
 //! declaration order; each is built by destructuring, so a new field does not compile until
@@ -53,6 +57,9 @@ struct HashedNumerics<'a> {
     /// Added 2026-12-21; before it, no run sorted after breakage.
     #[serde(skip_serializing_if = "is_false")]
     sort_after_breakage: bool,
+    /// Added 2026-12-22; before it, fines-scaled runs had no guard.
+    #[serde(skip_serializing_if = "is_false")]
+    fines_impact_guard: bool,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -82,6 +89,7 @@ impl<'a> HashedScene<'a> {
             skin_factor,
             fines_inertia_diameter,
             sort_after_breakage,
+            fines_impact_guard,
         } = numerics;
         Self {
             seed: *seed,
@@ -99,6 +107,7 @@ impl<'a> HashedScene<'a> {
                 skin_factor: *skin_factor,
                 fines_inertia_diameter,
                 sort_after_breakage: *sort_after_breakage,
+                fines_impact_guard: *fines_impact_guard && fines_inertia_diameter.is_some(),
             },
             stop,
             output,

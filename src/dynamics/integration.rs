@@ -152,3 +152,19 @@ pub fn fines_inertia_factor(r: f64, r_ref: f64) -> f64 {
         1.0
     }
 }
+
+/// The largest fines inertia factor that keeps a fine on its side of a contact hit at
+/// `v_impact` (m/s): E* / (5 pi / 4 rho s v^2), with `e_star` the contact's effective
+/// modulus E* (Pa), `density` rho (kg/m3) and `density_scale` s. At that factor the fine's
+/// integration density rho_eff = rho s f gives a Hertz impact whose peak overlap is one
+/// radius, delta_max / r = (5 pi / 4 rho_eff v^2 / E*)^(2/5) = 1 (docs/physics.md, "Inertia
+/// scaling of the fines", the impact condition). Infinite when `v_impact` is 0; never below 1
+/// (a grain's own inertia is never reduced).
+pub fn impact_factor_bound(e_star: f64, density: f64, density_scale: f64, v_impact: f64) -> f64 {
+    let q = 1.25 * std::f64::consts::PI * density * density_scale * v_impact * v_impact;
+    if q > 0.0 {
+        (e_star / q).max(1.0)
+    } else {
+        f64::INFINITY
+    }
+}

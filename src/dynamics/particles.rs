@@ -148,6 +148,57 @@ impl ParticleSet {
         self.len() - 1
     }
 
+    /// Bounds the fines inertia factor of every fine by `cap` (>= 1; infinite: no bound),
+    /// recomputing the integration inverses of the particles below the reference radius with
+    /// the factor min((r_ref / r)^2, cap); the others keep theirs. A fine whose factor grows
+    /// keeps its momentum and angular momentum (its velocities shrink by the ratio of the
+    /// factors), one whose factor falls keeps its velocities: either way its kinetic energy
+    /// does not grow, so a change of the bound never pushes a fine deeper into a contact.
+    /// With a cap at or above every fine's factor the inverses are bitwise those of
+    /// [`ParticleSet::push`]. Returns whether the cap binds for some fine. Does nothing (and
+    /// returns false) when fines scaling is off.
+    pub fn bound_fines_inertia(&mut self, cap: f64) -> bool {
+        let r_ref = self.fines_inertia_radius;
+        let mut binds = false;
+        if r_ref <= 0.0 {
+            return false;
+        }
+        for k in 0..self.len() {
+            let r = self.radius[k];
+            if r >= r_ref {
+                continue;
+            }
+            let f = fines_inertia_factor(r, r_ref);
+            binds |= f > cap;
+            let s = self.density_scale * f.min(cap);
+            let m = self.mass[k];
+            let inv_mass = 1.0 / (m * s);
+            let inv_inertia = 1.0 / (0.4 * m * r * r * s);
+            if inv_mass < self.inv_mass[k] {
+                let (a, b) = (
+                    inv_mass / self.inv_mass[k],
+                    inv_inertia / self.inv_inertia[k],
+                );
+                for c in 0..3 {
+                    self.velocity[k][c] *= a;
+                    self.omega[k][c] *= b;
+                }
+            }
+            self.inv_mass[k] = inv_mass;
+            self.inv_inertia[k] = inv_inertia;
+        }
+        binds
+    }
+
+    /// Largest speed of any particle, m/s (0 when empty).
+    pub fn max_speed(&self) -> f64 {
+        self.velocity
+            .iter()
+            .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            .fold(0.0, f64::max)
+            .sqrt()
+    }
+
     /// Changes the density scaling factor, updating the integration inertia of every grain.
     pub fn set_density_scale(&mut self, s: f64) {
         self.set_inertia_scaling(s, self.fines_inertia_radius);

@@ -88,6 +88,7 @@ impl From<Checkpoint5> for Checkpoint {
                     skin_factor: n.skin_factor,
                     fines_inertia_diameter: n.fines_inertia_diameter,
                     sort_after_breakage: false,
+                    fines_impact_guard: n.fines_inertia_diameter.is_none(),
                 },
                 stop: s.stop,
                 output: s.output,
@@ -107,6 +108,35 @@ impl From<Checkpoint5> for Checkpoint {
     }
 }
 
+/// [`NumericsConfig`] of layout 6 (before `fines_impact_guard`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(super) struct Numerics6 {
+    dt_safety: f64,
+    density_scale: f64,
+    local_damping: f64,
+    gravity: bool,
+    skin_factor: f64,
+    fines_inertia_diameter: Option<f64>,
+    sort_after_breakage: bool,
+}
+
+impl From<Numerics6> for NumericsConfig {
+    /// Without the impact guard where fines are scaled: the runs of layout 6 had none, and
+    /// continue so (without fines scaling the guard does nothing and takes its default).
+    fn from(n: Numerics6) -> Self {
+        NumericsConfig {
+            dt_safety: n.dt_safety,
+            density_scale: n.density_scale,
+            local_damping: n.local_damping,
+            gravity: n.gravity,
+            skin_factor: n.skin_factor,
+            fines_inertia_diameter: n.fines_inertia_diameter,
+            sort_after_breakage: n.sort_after_breakage,
+            fines_impact_guard: n.fines_inertia_diameter.is_none(),
+        }
+    }
+}
+
 /// [`SceneConfig`] of layout 6.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub(super) struct Scene6 {
@@ -116,7 +146,7 @@ pub(super) struct Scene6 {
     walls: WallsConfig,
     loading: LoadingConfig,
     breakage: BreakageConfig,
-    numerics: NumericsConfig,
+    numerics: Numerics6,
     stop: StopConfig,
     output: OutputConfig,
 }
@@ -149,7 +179,7 @@ impl From<Checkpoint6> for Checkpoint {
                 loading: s.loading,
                 breakage: s.breakage,
                 procedure: ProcedureConfig::default(),
-                numerics: s.numerics,
+                numerics: s.numerics.into(),
                 stop: s.stop,
                 output: s.output,
             },
@@ -182,7 +212,15 @@ impl Checkpoint6 {
                 walls: s.walls,
                 loading: s.loading,
                 breakage: s.breakage,
-                numerics: s.numerics,
+                numerics: Numerics6 {
+                    dt_safety: s.numerics.dt_safety,
+                    density_scale: s.numerics.density_scale,
+                    local_damping: s.numerics.local_damping,
+                    gravity: s.numerics.gravity,
+                    skin_factor: s.numerics.skin_factor,
+                    fines_inertia_diameter: s.numerics.fines_inertia_diameter,
+                    sort_after_breakage: s.numerics.sort_after_breakage,
+                },
                 stop: s.stop,
                 output: s.output,
             },

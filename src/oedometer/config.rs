@@ -302,6 +302,15 @@ pub struct NumericsConfig {
     /// bitwise resumable. Default false (docs/benchmark.md, "Sorting the slots after
     /// breakage"; measured against the seed spread in results/sort-after-breakage/).
     pub sort_after_breakage: bool,
+    /// With `fines_inertia_diameter` set: bound every fine's inertia factor, at every step,
+    /// by the impact condition at twice the largest grain speed, so that no fine hit by a
+    /// grain (or thrown at a wall) is overlapped by more than its radius
+    /// ([`crate::pipeline::World::set_fines_impact_guard`]; bitwise no change while every
+    /// grain is slower than the condition's speed). false leaves the factor (d_ref / d)^2
+    /// unbounded, as before this setting: a fine can then be run through or leave through a
+    /// wall (docs/physics.md, the impact condition). No effect without fines scaling.
+    /// Default true.
+    pub fines_impact_guard: bool,
 }
 
 impl Default for NumericsConfig {
@@ -314,6 +323,7 @@ impl Default for NumericsConfig {
             skin_factor: 0.1,
             fines_inertia_diameter: None,
             sort_after_breakage: false,
+            fines_impact_guard: true,
         }
     }
 }

@@ -138,6 +138,7 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), Error> {
     params.local_damping = s.prep_damping;
     params.gravity = None;
     let mut world = World::new(prep_material, params, oedometer_walls(cfg, h_insert))?;
+    world.set_fines_impact_guard(cfg.numerics.fines_impact_guard);
     let ps: Vec<NewParticle> = pts.iter().map(|&p| NewParticle::at_rest(p, r)).collect();
     world.add_particles(&ps);
     world.sort_spatially();

@@ -351,8 +351,10 @@ impl Simulation {
     /// A simulation continuing from a checkpoint.
     pub fn from_checkpoint(c: Checkpoint) -> Result<Self, InvalidValue> {
         let weibull = strength_distribution(&c.config)?;
+        let mut world = World::from_state(c.world)?;
+        world.set_fines_impact_guard(c.config.numerics.fines_impact_guard);
         Ok(Self {
-            world: World::from_state(c.world)?,
+            world,
             config: c.config,
             weibull,
             target: c.target,

@@ -29,7 +29,9 @@ use super::force_pass::{
 pub use super::release::SiblingRelease;
 use crate::counters::Counters;
 use crate::dynamics::contact_law::ContactLaw;
-use crate::dynamics::integration::{fines_inertia_factor, SKIN_FLOOR_FRACTION};
+use crate::dynamics::integration::{
+    fines_inertia_factor, impact_factor_bound, SKIN_FLOOR_FRACTION,
+};
 use crate::dynamics::particles::NewParticle;
 use crate::dynamics::{IntegrationParameters, Material, ParticleSet};
 use crate::error::InvalidValue;
@@ -76,6 +78,11 @@ pub struct World {
     max_disp2: f64,
     key_scratch: Vec<PairKey>,
     disp_partial: Vec<f64>,
+    /// Whether each step bounds the fines' inertia factor by the impact condition
+    /// ([`World::set_fines_impact_guard`]). Default true. Held here, not in
+    /// [`IntegrationParameters`], whose positional encoding is part of the checkpoint layout;
+    /// a simulation sets it from its configuration.
+    fines_impact_guard: bool,
 }
 
 impl World {
@@ -122,6 +129,7 @@ impl World {
             max_disp2: 0.0,
             key_scratch: Vec::new(),
             disp_partial: Vec::new(),
+            fines_impact_guard: true,
         };
         w.update_time_step();
         Ok(w)
@@ -323,6 +331,11 @@ impl World {
     /// The force pass of a step whose second half kick has `dt` seconds (0: forces only):
     /// the pass's workspace handed this world's state sets.
     fn force_pass(&mut self, dt: f64) -> Result<(), StepError> {
+        self.force_pass_with_step(self.dt, dt)
+    }
+
+    /// [`World::force_pass`] with the tangential increments taken over `pair_dt` seconds.
+    fn force_pass_with_step(&mut self, pair_dt: f64, dt: f64) -> Result<(), StepError> {
         let state = PassState {
             particles: &mut self.particles,
             pairs: &mut self.pairs,
@@ -331,7 +344,7 @@ impl World {
             release: &mut self.release,
         };
         let at = PassStep {
-            pair_dt: self.dt,
+            pair_dt,
             dt,
             step: self.steps + 1,
         };
@@ -339,9 +352,10 @@ impl World {
             .run(state, &self.law, &self.params, at, &mut self.counters)
     }
 
-    /// Advances the world by one time step of [`World::dt`] seconds.
+    /// Advances the world by one time step of [`World::dt`] seconds, or less where the
+    /// fines' impact guard binds ([`World::set_fines_impact_guard`]).
     pub fn step(&mut self) -> Result<(), StepError> {
-        let dt = self.dt;
+        let dt = self.guarded_time_step();
         self.counters.steps += 1;
         self.counters.particle_steps += self.particles.len() as u64;
         let t0 = self.counters.enabled.then(std::time::Instant::now);
@@ -356,10 +370,54 @@ impl World {
         if self.list_is_stale() {
             self.rebuild_neighbours();
         }
-        let r = self.force_pass(dt);
+        let r = self.force_pass_with_step(dt, dt);
         self.time += dt;
         self.steps += 1;
         r
+    }
+
+    /// Turns the fines' impact guard on or off (on by default; it acts only with fines
+    /// inertia scaling, `params.fines_inertia_diameter`). On, every step starts by bounding
+    /// each fine's inertia factor by the impact condition at twice the largest particle speed,
+    /// the head-on approach of the fastest grain
+    /// ([`crate::dynamics::integration::impact_factor_bound`]: a fine hit at that speed is
+    /// overlapped by at most one radius, so it can neither be run through nor pass through a
+    /// wall), and takes the step as the smaller of [`World::dt`] and the automatic step of
+    /// the bounded inertia. Where the bound is above every fine's factor (grains slower than
+    /// the condition's speed) the step and the inverses are bitwise those without the guard.
+    /// A fine whose bound rises keeps its momentum, so the bound's changes never add kinetic
+    /// energy ([`ParticleSet::bound_fines_inertia`]). The bound follows the state
+    /// (velocities, radii and the inverses in use) and is recomputed at every step, so a
+    /// world restored from its state continues exactly. Off, a fine keeps its factor
+    /// (d_ref / d)^2 whatever hits it (docs/physics.md, the impact condition).
+    pub fn set_fines_impact_guard(&mut self, on: bool) {
+        self.fines_impact_guard = on;
+    }
+
+    /// The step this step takes: [`World::dt`], bounded by the fines' impact guard (which
+    /// first sets the fines' integration inverses, see [`World::set_fines_impact_guard`]).
+    fn guarded_time_step(&mut self) -> f64 {
+        let r_ref = self.particles.fines_inertia_radius;
+        if !self.fines_impact_guard || r_ref <= 0.0 || self.particles.is_empty() {
+            return self.dt;
+        }
+        let v_impact = 2.0 * self.particles.max_speed();
+        let cap = impact_factor_bound(
+            self.law.e_star,
+            self.particles.density,
+            self.particles.density_scale,
+            v_impact,
+        );
+        if !self.particles.bound_fines_inertia(cap) {
+            return self.dt;
+        }
+        self.counters.fines_bounded_steps += 1;
+        let r_min = self.particles.min_radius();
+        let bounded = self.params.dt_safety
+            * self.material.rayleigh_time_step(r_min)
+            * self.params.density_scale.sqrt()
+            * fines_inertia_factor(r_min, r_ref).min(cap).sqrt();
+        self.dt.min(bounded)
     }
 
     /// Splits the pair-force pass into `segments` parallel tasks whatever the pool's thread

@@ -4,7 +4,10 @@
 //! for bit from its state, and a loaded packing with fines comes to the same quasi-static
 //! equilibrium as without the scaling. And where it is not valid: a scaled fine hit at the
 //! speed of a fragment thrown by the paper's release is buried, and goes through a platen, as
-//! Hertz's impact of its scaled mass predicts (docs/physics.md, the impact condition).
+//! Hertz's impact of its scaled mass predicts (docs/physics.md, the impact condition), unless
+//! the impact guard (on by default) bounds its factor: then it stays within one radius of
+//! the contact and bounces off the platen, and the guard changes nothing bit for bit while
+//! the grains are slower than the condition's speed.
 
 use crate::common::physics::{e_star, measure_impact, moving, rel, silica, sphere_mass, Hertz};
 use dembreak::dynamics::particles::NewParticle;
@@ -283,7 +286,9 @@ fn a_loaded_packing_with_fines_reaches_the_same_quasi_static_equilibrium_with_sc
 /// 1024 (fines scaling), hit by a 1 mm fragment that the paper's full-force release throws at
 /// 18 m/s. `fines` = `numerics.fines_inertia_diameter`. The time step is fixed at 1/500 of the
 /// Hertz contact time, so that the overlap is the impact's and not the step's.
-fn fine_hit_at_release_speed(fines: Option<f64>) -> (World, Hertz) {
+/// `guard`: the impact guard ([`World::set_fines_impact_guard`]); the Hertz values are those
+/// of the unbounded factor either way.
+fn fine_hit_at_release_speed(fines: Option<f64>, guard: bool) -> (World, Hertz) {
     let (r, big, v): (f64, f64, f64) = (2e-3 / 512.0, 0.5e-3, 18.0);
     let mat = silica(0.0, None);
     let probe = |dt: Option<f64>| {
@@ -294,6 +299,7 @@ fn fine_hit_at_release_speed(fines: Option<f64>) -> (World, Hertz) {
             ..IntegrationParameters::default()
         };
         let mut w = World::new(mat.clone(), params, Vec::<Wall>::new()).unwrap();
+        w.set_fines_impact_guard(guard);
         w.add_particles(&[
             NewParticle::at_rest([0.0; 3], r),
             moving([-(big + r + 1e-7), 0.0, 0.0], [v, 0.0, 0.0], big),
@@ -321,7 +327,7 @@ fn a_scaled_fine_hit_at_the_speed_of_a_released_fragment_is_buried_six_radii_dee
     let approach = |w: &World| w.particles.velocity[1][0] - w.particles.velocity[0][0];
     let mut buried = Vec::new();
     for fines in [None, Some(0.25e-3)] {
-        let (mut w, hertz) = fine_hit_at_release_speed(fines);
+        let (mut w, hertz) = fine_hit_at_release_speed(fines, false);
         let r = w.particles.radius[0];
         let imp = measure_impact(&mut w, overlap, approach, |_| {}, 100_000);
         // With 500 steps per contact the measured peak agreed with Hertz to four digits
@@ -382,6 +388,7 @@ fn a_scaled_fine_thrown_at_a_platen_goes_through_it_where_the_unscaled_one_bounc
         };
         let platen = Wall::plane([0.0, 0.0, 0.0], [0.0, 0.0, -1.0]);
         let mut w = World::new(mat.clone(), params, vec![platen]).unwrap();
+        w.set_fines_impact_guard(false);
         w.add_particles(&[moving([0.0, 0.0, -r - 1e-8], [0.0, 0.0, v], r)]);
         let mut deepest = 0.0f64;
         let mut outcome = None;
@@ -416,4 +423,124 @@ fn a_scaled_fine_thrown_at_a_platen_goes_through_it_where_the_unscaled_one_bounc
             assert!(deepest > 2.0 * r);
         }
     }
+}
+
+/// The fine of [`fine_hit_at_release_speed`] thrown up at the top platen at `v` (m/s), with
+/// fines scaling of 0.25 mm and the impact guard as given; returns the deepest overlap / r
+/// and the first step error.
+fn fine_thrown_at_platen(guard: bool, v: f64) -> (World, f64, Option<StepError>) {
+    let r: f64 = 2e-3 / 512.0;
+    let mat = silica(0.0, None);
+    let hertz = Hertz {
+        e_star: e_star(&mat),
+        r_star: r,
+        m_star: sphere_mass(2650.0, r) * 1000.0,
+        v,
+    };
+    let params = IntegrationParameters {
+        density_scale: 1000.0,
+        fines_inertia_diameter: Some(0.25e-3),
+        dt_fixed: Some(hertz.contact_time() / 500.0),
+        ..IntegrationParameters::default()
+    };
+    let platen = Wall::plane([0.0, 0.0, 0.0], [0.0, 0.0, -1.0]);
+    let mut w = World::new(mat, params, vec![platen]).unwrap();
+    w.set_fines_impact_guard(guard);
+    w.add_particles(&[moving([0.0, 0.0, -r - 1e-8], [0.0, 0.0, v], r)]);
+    let mut deepest = 0.0f64;
+    for _ in 0..200_000 {
+        let step = w.step();
+        deepest = deepest.max(w.particles.position[0][2] + r);
+        if let Err(e) = step {
+            return (w, deepest / r, Some(e));
+        }
+        if w.particles.velocity[0][2] < 0.0 && w.particles.position[0][2] < -r {
+            break;
+        }
+    }
+    (w, deepest / r, None)
+}
+
+#[test]
+fn with_the_impact_guard_the_fine_that_went_through_the_platen_bounces_off_within_one_radius() {
+    // The failure of the fines sweep's q seed 1 (a 7.8 um fine with factor 1024 thrown at
+    // the platen at 15.7 m/s), reproduced without the guard and contained with it: the
+    // guard bounds the factor at the condition for twice the fine's speed, 31.4 m/s,
+    // E* / (5 pi / 4 rho s v^2) = 3.6, so the overlap at 15.7 m/s is (1/4)^(2/5) = 0.57
+    // of the radius at which the condition holds with equality, whatever the step.
+    let (_, deepest_off, failed) = fine_thrown_at_platen(false, 15.7);
+    assert!(
+        matches!(failed, Some(StepError::Escaped { .. })),
+        "without the guard: {failed:?} (deepest {deepest_off})"
+    );
+    let (w, deepest, outcome) = fine_thrown_at_platen(true, 15.7);
+    println!("guard on: deepest overlap / r = {deepest:.4}, outcome {outcome:?}");
+    assert!(outcome.is_none(), "with the guard: {outcome:?}");
+    assert!(
+        w.particles.velocity[0][2] < 0.0,
+        "with the guard: no rebound"
+    );
+    assert!(w.counters.fines_bounded_steps > 0);
+    // The bound in flight, the condition at 2 x 15.7 m/s: 3.6 against 1024 unbounded. As
+    // the fine slows in the contact the bound rises and the fine keeps its momentum, so its
+    // kinetic energy only falls: the overlap stays below the 0.57 r of the bound in flight.
+    let bound = dembreak::dynamics::integration::impact_factor_bound(
+        e_star(&silica(0.0, None)),
+        2650.0,
+        1000.0,
+        2.0 * 15.7,
+    );
+    assert!((3.0..4.0).contains(&bound), "bound {bound}");
+    assert!(deepest < 0.58, "with the guard: buried {deepest} r");
+}
+
+#[test]
+fn with_the_impact_guard_a_fine_hit_at_release_speed_stays_within_one_radius_of_the_contact() {
+    let overlap = |w: &World| {
+        let p = &w.particles;
+        p.radius[0] + p.radius[1] - (p.position[0][0] - p.position[1][0])
+    };
+    let approach = |w: &World| w.particles.velocity[1][0] - w.particles.velocity[0][0];
+    let (mut w, _) = fine_hit_at_release_speed(Some(0.25e-3), true);
+    let r = w.particles.radius[0];
+    let imp = measure_impact(&mut w, overlap, approach, |_| {}, 200_000);
+    println!("guard on: delta_max / r = {:.4}", imp.delta_max / r);
+    // Unbounded: 6.1 r (the test above). Bounded at twice the fastest speed, 36 m/s, and
+    // then at twice the fine's rebound speed: at most (1/4)^(2/5) = 0.57 r at 18 m/s.
+    assert!(imp.delta_max / r < 0.6, "buried {} r", imp.delta_max / r);
+    assert!(w.counters.fines_bounded_steps > 0);
+}
+
+#[test]
+fn the_impact_guard_changes_nothing_bit_for_bit_while_the_grains_are_slower_than_its_speed() {
+    // Grains at 0.4 m/s with a fine of factor 25 (0.1 mm under d_ref 0.5 mm): the bound at
+    // 0.8 m/s is about 5600, far above 25, so the guard never binds.
+    let run = |guard: bool| {
+        let mut w = three_grains(Some(0.5e-3), 1000.0);
+        w.set_fines_impact_guard(guard);
+        w.run(3000).unwrap();
+        w
+    };
+    let (off, on) = (run(false), run(true));
+    assert_eq!(on.counters.fines_bounded_steps, 0);
+    assert_eq!(off.particles.position, on.particles.position);
+    assert_eq!(off.particles.velocity, on.particles.velocity);
+    assert_eq!(off.particles.inv_mass, on.particles.inv_mass);
+    assert_eq!(off.dt.to_bits(), on.dt.to_bits());
+}
+
+#[test]
+fn a_world_whose_impact_guard_binds_resumes_bit_for_bit_from_its_saved_state() {
+    let (mut w, _) = fine_hit_at_release_speed(Some(0.25e-3), true);
+    w.run(300).unwrap();
+    assert!(w.counters.fines_bounded_steps > 0);
+    let bytes = bincode::serialize(&w.state()).unwrap();
+    let state: WorldState = bincode::deserialize(&bytes).unwrap();
+    let mut resumed = World::from_state(state).unwrap();
+    w.run(700).unwrap();
+    resumed.run(700).unwrap();
+    assert_eq!(w.particles.position, resumed.particles.position);
+    assert_eq!(w.particles.velocity, resumed.particles.velocity);
+    assert_eq!(w.particles.inv_mass, resumed.particles.inv_mass);
+    assert_eq!(w.time.to_bits(), resumed.time.to_bits());
 }
