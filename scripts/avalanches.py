@@ -14,8 +14,10 @@ Also per snapshot: the void ratio; how many of its grains are gone from the next
 (they broke, at least once: the other breakages of the interval are of their fragments); and
 the mean |z component| of those grains' minor principal stress axis, the axis their
 fragments are placed on, from their stress tensor at this snapshot (0.5 for isotropic
-directions, 0 horizontal, 1 vertical; `-` when none broke). The last snapshot has no
-next: `-`.
+directions, 0 horizontal, 1 vertical; `-` when none broke): `minor_axis_nz` of
+`dembreak particles FILE --snapshot K`, the breakage model's own principal axes. A grain whose
+tensor has no minor axis there (zero or isotropic: no contact at the snapshot) is left out of
+the mean. The last snapshot has no next: `-`.
 """
 
 import argparse
@@ -24,14 +26,7 @@ import sys
 import h5py
 import numpy as np
 
-from criteria_compare import stress_tensors  # same folder
-
-
-def minor_axis_nz(stress):
-    """|z| of the minor principal axis (smallest eigenvalue, compression positive) of each
-    upper-triangle stress row (xx, xy, xz, yy, yz, zz)."""
-    _, vectors = np.linalg.eigh(stress_tensors(stress))  # eigenvalues ascending; columns are the axes
-    return np.abs(vectors[:, 2, 0])
+from dembreak_py import particles  # same folder
 
 
 def main():
@@ -67,7 +62,10 @@ def main():
         if k + 1 < len(names):
             nxt = f["snapshots"][names[k + 1]]["particles/id"][:]
             gone = ~np.isin(part["id"][:], nxt)
-            nz = minor_axis_nz(part["stress"][:][gone]).mean() if gone.any() else None
+            nz = None
+            if gone.any():
+                axis = np.asarray(particles(args.file, int(name))["minor_axis_nz"], dtype=float)
+                nz = float(np.nanmean(axis[gone])) if np.isfinite(axis[gone]).any() else None
             tail = f"{gone.sum():13d} " + (f"{nz:11.3f}" if nz is not None else f"{'-':>11}")
         else:
             tail = f"{'-':>13} {'-':>11}"

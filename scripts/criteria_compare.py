@@ -3,13 +3,14 @@
 
 Usage: criteria_compare.py FILE [--snapshot INDEX]
 
-For every particle of the snapshot (the last one by default) it computes the four
-characteristic stresses from the stored stress tensor and contact forces:
-q (octahedral shear), p (mean), sigma1 (major principal) and Fmax/d^2, and divides each by
-that criterion's nominal strength at the particle's size,
-k_c * fmax_strength * (d / d_ref)^(-3/m) (the surface size effect: -2/m), with the
-diametric factors k = 0.900, 0.637, 1.910, 1 (from `dembreak summary --json`) and the run's
-own fmax_strength, d_ref and m.
+For every particle of the snapshot (the last one by default) it takes from
+`dembreak particles FILE --snapshot INDEX` (docs/analysis.md, "Per-particle measures") the
+four characteristic stresses, computed by dembreak's breakage code from the stored stress
+tensor and contact forces: q (octahedral shear), p (mean), sigma1 (major principal) and
+Fmax/d^2, and each criterion's nominal strength at the particle's size,
+k_c * fmax_strength * (d / d_ref)^e (e = -3/m for the volume size effect, -2/m for the
+surface one, 0 without), with the diametric factors k = 0.900, 0.637, 1.910, 1 and the run's
+own fmax_strength, d_ref and m; and divides one by the other.
 The ratios have no Weibull scatter: they say how close a grain of that size is to breaking
 under each criterion in the same packing, so the criteria can be compared where the run
 was made with only one of them.
@@ -18,8 +19,8 @@ Prints one row per generation (fragments of one generation all have the same siz
 the load-carrying particles (more than one contact): count, mean coordination, the median
 ratio per criterion and the fraction of particles whose ratio exceeds 0.5.
 
-Self-check: the run's own criterion, computed here, must equal `particles/char_stress` of
-the file (relative 1e-9); exits 1 if it does not.
+Self-check: the run's own criterion, as dembreak recomputes it from the snapshot, must equal
+`particles/char_stress` of the file (relative 1e-9); exits 1 if it does not.
 """
 
 import argparse
@@ -28,40 +29,9 @@ import sys
 import h5py
 import numpy as np
 
-from dembreak_py import config_value, file_summary
+from dembreak_py import particles
 
 ORDER = ["q", "p", "sigma1", "fmax"]
-
-
-def stress_tensors(s):
-    """(n, 3, 3) symmetric tensors from `particles/stress` rows: upper triangle xx, xy, xz,
-    yy, yz, zz (Pa, compression positive)."""
-    tensor = np.empty((len(s), 3, 3))
-    tensor[:, 0, 0], tensor[:, 0, 1], tensor[:, 0, 2] = s[:, 0], s[:, 1], s[:, 2]
-    tensor[:, 1, 0], tensor[:, 1, 1], tensor[:, 1, 2] = s[:, 1], s[:, 3], s[:, 4]
-    tensor[:, 2, 0], tensor[:, 2, 1], tensor[:, 2, 2] = s[:, 2], s[:, 4], s[:, 5]
-    return tensor
-
-
-def characteristic_stresses(snap):
-    """The four characteristic stresses (Pa) of every particle of a snapshot group."""
-    part = snap["particles"]
-    ev = np.linalg.eigvalsh(stress_tensors(part["stress"][:]))
-    q = np.sqrt((ev[:, 0] - ev[:, 1]) ** 2 + (ev[:, 1] - ev[:, 2]) ** 2 + (ev[:, 2] - ev[:, 0]) ** 2) / 3.0
-    ids = part["id"][:]
-    row = np.full(int(ids.max()) + 1 if len(ids) else 0, -1, dtype=np.int64)
-    row[ids] = np.arange(len(ids))
-    fmax = np.zeros(len(ids))
-    pair = snap["contacts/pair"][:]
-    fn = snap["contacts/normal_force"][:]
-    if len(pair):
-        first = row[pair[:, 0]]
-        np.maximum.at(fmax, first, fn)
-        is_particle = pair[:, 1] >= 0
-        second = row[pair[is_particle, 1]]
-        np.maximum.at(fmax, second, fn[is_particle])
-    d = 2.0 * part["radius"][:]
-    return {"q": q, "p": ev.sum(axis=1) / 3.0, "sigma1": ev[:, 2], "fmax": fmax / d**2}
 
 
 def main():
@@ -70,36 +40,26 @@ def main():
     ap.add_argument("--snapshot", type=int, help="snapshot index (default: the last)")
     args = ap.parse_args()
     f = h5py.File(args.file, "r")
-    cfg = f.attrs["config_yaml"]
-    if isinstance(cfg, bytes):
-        cfg = cfg.decode()
     own = str(f.attrs["criterion"])
-    m = float(f.attrs["weibull_modulus"])  # root attribute (docs/hdf5-layout.md)
-    # Diametric-compression factors k (a sphere between two opposite forces F has these
-    # characteristic stresses times F / d^2): Rust's `Criterion::diametric_factor`, read from
-    # `dembreak summary --json` (`diametric_factors`).
-    factor = file_summary(args.file)["diametric_factors"]
-    s_ref = float(config_value(cfg, "fmax_strength"))
-    d_ref = float(config_value(cfg, "reference_diameter"))
-    exponent = -3.0 / m if config_value(cfg, "size_effect") == "volume" else -2.0 / m
     names = sorted(f["snapshots"].keys())
     name = names[-1] if args.snapshot is None else f"{args.snapshot:04d}"
     if name not in f["snapshots"]:
         sys.exit(f"no snapshot {name}; the file has {names[0]}..{names[-1]}")
     snap = f["snapshots"][name]
     part = snap["particles"]
-    stress = characteristic_stresses(snap)
+    m = particles(args.file, int(name))
+    stress = {c: np.asarray(m["char_stress_pa"][c], dtype=float) for c in ORDER}
+    strength = {c: np.asarray(m["nominal_strength_pa"][c], dtype=float) for c in ORDER}
 
     stored = part["char_stress"][:]
-    scale = max(float(np.abs(stored).max()), 1.0)
+    scale = max(float(np.abs(stored).max()), 1.0) if len(stored) else 1.0
     worst = float(np.abs(stress[own] - stored).max()) / scale if len(stored) else 0.0
     ok = worst <= 1e-9
 
-    d = 2.0 * part["radius"][:]
+    d = np.asarray(m["diameter_m"], dtype=float)
     gen = part["generation"][:]
     coord = part["coordination"][:]
-    size = (d / d_ref) ** exponent
-    ratio = {c: stress[c] / (factor[c] * s_ref * size) for c in ORDER}
+    ratio = {c: stress[c] / strength[c] for c in ORDER}
 
     print(f"{args.file} snapshot {name}: sigma_v {snap.attrs['sigma_v'] / 1e6:.3f} MPa, "
           f"{len(d)} particles, run criterion {own}")

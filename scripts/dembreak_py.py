@@ -1,6 +1,8 @@
 """What the scripts share: finding a campaign folder's files, reading what dembreak computed
-(root attributes, `dembreak summary DIR --json`), one reader of the resolved configuration,
-the recorded stage nearest a stress, and mean +- sample standard deviation (and its text).
+(root attributes, `dembreak summary DIR --json`, `dembreak particles FILE --snapshot K`), one
+reader of the resolved configuration, the cost in particle-steps of a summary (with its
+fallback for summaries written before the key), the recorded stage nearest a stress, and
+mean +- sample standard deviation (and its text).
 
 Imported by the scripts (`from dembreak_py import ...`). A script of scripts/ finds it beside
 itself; those of scripts/studies/ and scripts/paper/ put scripts/ on sys.path first. Only the
@@ -98,6 +100,42 @@ def file_summary(path):
     with tempfile.TemporaryDirectory() as tmp:
         os.symlink(os.path.abspath(path), os.path.join(tmp, os.path.basename(path)))
         return summary(tmp)[0]
+
+
+def particles(path, snapshot=None):
+    """The per-particle measures of one snapshot of the HDF5 file `path` (the last when
+    `snapshot` is None): the object of `dembreak particles FILE --snapshot K`, whose arrays
+    (one entry per particle, in the order of the snapshot's `particles/` arrays) are lists;
+    docs/analysis.md, "Per-particle measures"."""
+    cmd = [dembreak_bin(), "particles", path]
+    if snapshot is not None:
+        cmd += ["--snapshot", str(snapshot)]
+    return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+
+
+def cumulative_particle_steps(series):
+    """The cost in particle-steps up to the end of each stage of a series (a mapping with
+    `n_particles` and `steps`, one entry per stage): sum over the stages so far of the stage's
+    particle count times its steps. The fallback for summaries written before
+    `particle_steps_by_stage`, which holds the same sums (analysis::metrics::particle_steps)."""
+    out, prev, total = [], 0, 0
+    for n, st in zip(series["n_particles"], series["steps"]):
+        total += int(n) * (int(st) - prev)
+        prev = int(st)
+        out.append(float(total))
+    return out
+
+
+def stage_costs(s, series):
+    """The cost in particle-steps up to the end of each stage of `series`, a run's series or
+    its first stages: the summary `s`'s `particle_steps_by_stage` (cut to the series' length)
+    where it has it for the whole series, else computed from the series
+    (cumulative_particle_steps)."""
+    k = len(series["steps"])
+    by_stage = (s or {}).get("particle_steps_by_stage")
+    if by_stage is not None and len(by_stage) >= k and len(by_stage) == s.get("n_stages"):
+        return list(by_stage[:k])
+    return cumulative_particle_steps(series)
 
 
 def finite(xs):

@@ -5,8 +5,12 @@ Usage: scripts/python scripts/paper/paper_study.py RESULTS_DIR        (e.g. resu
 
 Reads RESULTS_DIR/runs/<campaign>/<sim>.json (`dembreak summary --json` of each finished
 simulation, written by scripts/paper/paper_queue.sh) and, for the fines of p, <sim>.run.json
-(scripts/compact.py). Computes nothing the summaries hold: it groups, averages over seeds
-and fits the sweep. Writes into RESULTS_DIR:
+(scripts/compact.py). Computes no measure of a run: it reads them from the summaries, groups
+them, averages over seeds and fits the sweep. Summaries written before a key (the committed
+ones whose HDF5 files are gone) lack it; for those three measures are computed here from the
+compact record, by the summary's rules: `particle_steps` (the cost), `ncl_slope_short` (the
+NCL over the matched range) and `snapshots[].mass_finer_1260um` (finer_than). Writes into
+RESULTS_DIR:
 
 table.md, table.json  one row per measure, per criterion the paper's value beside dembreak's
                       mean +- sample standard deviation over the seeds of campaign `paper`,
@@ -16,12 +20,8 @@ m_sweep.png, m_sweep.json  NCL slope against m/6 (the compression law's 1/(2b), 
                       q and Fmax/d^2 (campaigns `paper-m-sweep` and, for m = 3.3, `paper`), with
                       the least-squares line and the 95 % confidence interval of its slope;
                       and, per run that reached SHORT_RANGE times its yield in equilibrium, the
-                      NCL slope over that matched range (ncl_slope_short; its own fit,
-                      fit_short, drawn dotted), the one measure here that the
-                      summaries do not hold: the same fit as `dembreak summary`'s (log10 e
-                      against log10 sigma_v over the stages at equilibrium from the yield
-                      on, analysis::metrics::ncl_fit), cut at the upper stress, from the
-                      series of the compact record
+                      NCL slope over that matched range (the summary's `ncl_slope_short`; its
+                      own fit, fit_short, drawn dotted)
 """
 
 import glob
@@ -32,7 +32,7 @@ import sys
 
 # The shared helpers (scripts/dembreak_py.py) and tools live one folder up.
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from dembreak_py import mean_sd_text, read_summary_json  # noqa: E402
+from dembreak_py import cumulative_particle_steps, mean_sd_text, read_summary_json  # noqa: E402
 
 CRITERIA = ["q", "fmax", "sigma1", "p"]
 # The study's campaigns (results/paper/runs/<campaign>/), in the order the run table lists them.
@@ -212,15 +212,15 @@ def run_table(results):
 
 def particle_steps(s):
     """Sum over stages of N_stage x the stage's steps (as scripts/studies/speed_vs_error.py counts
-    the cost), from the compact record; None without one."""
+    the cost): the summary's `particle_steps`, or for a summary written before it the same sum
+    from the compact record's series; None without either."""
+    if s.get("particle_steps") is not None:
+        return s["particle_steps"]
     ser = series(s)
     if ser is None:
         return None
-    prev, total = 0, 0.0
-    for n, st in zip(ser["n_particles"], ser["steps"]):
-        total += n * (st - prev)
-        prev = st
-    return total
+    c = cumulative_particle_steps(ser)
+    return c[-1] if c else 0.0
 
 
 def t975(df):
@@ -233,15 +233,21 @@ def t975(df):
 
 
 # Upper end of the matched NCL range, in units of the yield stress: the shortest post-yield
-# range of the m sweep's runs (Fmax/d^2 at m = 5, seed 1: 8.2 to 11.5 MPa).
+# range of the m sweep's runs (Fmax/d^2 at m = 5, seed 1: 8.2 to 11.5 MPa). The summary's
+# `ncl_slope_short` is over this range (analysis::metrics::NCL_SHORT_SPAN); here for the
+# plot's label and the fallback.
 SHORT_RANGE = 1.4
 
 
 def ncl_short(s, factor=SHORT_RANGE):
     """NCL slope -d log10 e / d log10 sigma_v over the stages at equilibrium with
-    sigma_y <= sigma_v <= factor sigma_y (least squares). None for a run that did not reach
-    factor sigma_y in equilibrium (its range would not be the matched one), with fewer than
-    3 stages, without a yield or without a compact record."""
+    sigma_y <= sigma_v <= factor sigma_y (least squares): the summary's `ncl_slope_short`.
+    For a summary written before that key, the same fit from the compact record's series.
+    None for a run that did not reach factor sigma_y in equilibrium (its range would not be
+    the matched one), with fewer than 3 stages, without a yield, or (old summaries) without
+    a compact record."""
+    if "ncl_slope_short" in s and factor == SHORT_RANGE:
+        return s["ncl_slope_short"]
     y, ser = s.get("yield_stress_pa"), series(s)
     top = settled(s)[0]
     if y is None or ser is None or top is None or top < factor * y * (1 - 1e-9):

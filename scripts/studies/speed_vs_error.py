@@ -24,7 +24,8 @@ and Weibull moduli of DIR, paired with DIR's runs by seed; they get the label of
 Definitions (each variant against the reference of the SAME seed):
   speed-up (cost)  particle-steps of the reference / particle-steps of the variant, where the
                    particle-steps of a run are sum over stages of N_stage x steps of the stage
-                   (deterministic: does not depend on the machine's load);
+                   (deterministic: does not depend on the machine's load; the summary's
+                   `particle_steps_by_stage`);
   speed-up (wall)  wall seconds of the reference / wall seconds of the variant (noisy on a
                    shared machine: runs overlap in a thread pool);
   speed-up to the common stress (cost, wall)  the same ratios over the stages both runs
@@ -41,14 +42,21 @@ Definitions (each variant against the reference of the SAME seed):
   yield error      |sigma_y,var - sigma_y,ref| / sigma_y,ref (yield from `dembreak summary`);
   NCL slope error  |slope_var - slope_ref| / slope_ref;
   D error          |D_var - D_ref| (fractal dimension of the final snapshot, absolute; for
-                   runs cut short by a limit, D fitted here to the size classes of the
-                   highest common snapshot, N(>= d) ~ d^-D over classes of >= 10 grains);
+                   runs cut short by a limit, D of the highest common snapshot by the
+                   cumulative rule, N(>= d) ~ d^-D over classes of >= 10 grains: the
+                   summary's `snapshots[].fractal_dimension_cumulative`);
   N error          |N_var - N_ref| / N_ref (particle count at the last stage both recorded).
 
 A run stopped by a limit (stop reason wall_clock, max_particles, min_time_step) ends with a
 stage cut short, recorded without equilibrium, and a final snapshot taken there: that stage
 and that snapshot are left out of every comparison (the yield and NCL slope, taken from
 `dembreak summary` over the whole run, still include it).
+Summaries written before `particle_steps_by_stage` and `snapshots[].fractal_dimension_cumulative`
+(the committed ones whose HDF5 files are gone) lack them: for those the script computes the
+same two measures from the series and size classes it reads (cumulative_particle_steps of
+scripts/dembreak_py.py, psd_fractal here), by the same rules.
+The paired errors themselves are comparisons between two runs, made here.
+
 The reference's own seed-to-seed spread (max |x_seed - mean| / mean over seeds, D absolute)
 is the noise floor: a variant's error well below it is not a real difference. For N it is
 also given as the paired error is made: the mean over pairs of seeds of |N_a - N_b| / N_b at
@@ -75,7 +83,7 @@ import numpy as np
 
 # The shared helpers (scripts/dembreak_py.py) and tools live one folder up.
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-from dembreak_py import finite, mean_sd  # noqa: E402
+from dembreak_py import finite, mean_sd, stage_costs  # noqa: E402
 from figures import load  # noqa: E402
 
 
@@ -85,12 +93,11 @@ def series(path):
         return {k: np.asarray(g[k][...]) for k in g.keys()}
 
 
-def particle_steps(s, stages=None):
-    steps = s["steps"].astype(float)
-    n = s["n_particles"].astype(float)
-    d = np.diff(np.concatenate([[0.0], steps]))
-    k = len(d) if stages is None else stages
-    return float(np.sum(n[:k] * d[:k]))
+def cost(r, stages=None):
+    """Particle-steps of run record r over its first `stages` stages (default: all it kept),
+    from its cumulative costs r["cost"] (0 for none)."""
+    k = len(r["cost"]) if stages is None else stages
+    return r["cost"][k - 1] if k > 0 else 0.0
 
 
 TRUNCATING_STOPS = ("wall_clock", "max_particles", "min_time_step")
@@ -127,9 +134,10 @@ def whole_mpa(sigma_pa):
 
 def psd_fractal(d, n):
     """D of N(>= d) ~ d^-D, least squares in log-log over the classes with >= 10 grains
-    (at least 3); NaN otherwise. (Not the rule of `dembreak summary`, which fits the counts
-    per class over their straight range, docs/analysis.md: kept so that the committed
-    results/speed-vs-error stay reproducible.)"""
+    (at least 3); NaN otherwise: the fallback for summaries written before
+    `snapshots[].fractal_dimension_cumulative`, which holds it (the cumulative rule,
+    analysis::metrics::fractal_dimension_cumulative; not the straight-range rule of the
+    summary's `fractal_dimension`, docs/analysis.md)."""
     order = np.argsort(-d)
     d, n = d[order], n[order]
     cum = np.cumsum(n)
@@ -140,13 +148,30 @@ def psd_fractal(d, n):
     return float(-slope)
 
 
+def with_d(psd, s, drop_last):
+    """The snapshot PSDs `psd` ({MPa: (diameters, mass fractions, counts)}) with the D of the
+    cumulative rule appended to each: the summary s's `snapshots[].fractal_dimension_cumulative`
+    of the snapshot at that stress (the last snapshot left out when `drop_last`, as in `psd`),
+    or psd_fractal of its classes for a summary without the key."""
+    snaps = (s or {}).get("snapshots") or []
+    known = {}
+    if snaps and all("fractal_dimension_cumulative" in q for q in snaps):
+        for q in snaps[:-1] if drop_last else snaps:
+            k = whole_mpa(q["sigma_v_pa"])
+            if k is not None:
+                v = q["fractal_dimension_cumulative"]
+                known[k] = float("nan") if v is None else v
+    return {k: (d, f, n, known[k] if k in known else psd_fractal(d, n))
+            for k, (d, f, n) in psd.items()}
+
+
 def psd_d_pair(a, b):
-    """(D_a, D_b) fitted to the size classes of the highest common snapshot stress."""
+    """(D_a, D_b) of the highest common snapshot stress."""
     common = sorted(set(a) & set(b))
     if not common:
         return float("nan"), float("nan")
     k = common[-1]
-    return psd_fractal(a[k][0], a[k][2]), psd_fractal(b[k][0], b[k][2])
+    return a[k][3], b[k][3]
 
 
 def psd_d_error(a, b):
@@ -155,7 +180,7 @@ def psd_d_error(a, b):
     if not common:
         return float("nan")
     k = common[-1]
-    return absdiff(psd_fractal(a[k][0], a[k][2]), psd_fractal(b[k][0], b[k][2]))
+    return absdiff(a[k][3], b[k][3])
 
 
 def psd_error(a, b):
@@ -164,7 +189,7 @@ def psd_error(a, b):
     if not common:
         return float("nan")
     k = common[-1]
-    (da, fa, _), (db, fb, _) = a[k], b[k]
+    (da, fa, _, _), (db, fb, _, _) = a[k], b[k]
     ds = np.unique(np.concatenate([da, db]))
     def cum(d, f):
         return np.array([f[d <= x].sum() for x in ds])
@@ -388,19 +413,21 @@ def main():
             # The last stage of such a run was cut short (recorded without equilibrium) and
             # its final snapshot taken there: neither is a state to compare.
             ser = {k: v[:-1] for k, v in ser.items()}
+        costs = stage_costs(s, ser)
         runs_all[(crit, v, sim["seed"])] = {
             "name": sim["name"],
             "status": "done",
             "stop_reason": s.get("stop_reason"),
             "series": ser,
             "wall_s": s.get("wall_s"),
-            "particle_steps": particle_steps(ser),
+            "cost": costs,
+            "particle_steps": cost({"cost": costs}),
             "yield": s.get("yield_stress_pa"),
             "ncl": s.get("ncl_slope"),
             "D": s.get("fractal_dimension"),
             "N": s.get("n_particles"),
             "final_stress": s.get("final_stress_pa"),
-            "psd": psd,
+            "psd": with_d(psd, s, truncated),
             "truncated": truncated,
         }
     if a.reference not in variants:
@@ -440,8 +467,8 @@ def analyse(runs, variants, reference, name, crit, several):
             if ref is None:
                 continue
             k = min(len(ref["series"]["steps"]), len(r["series"]["steps"]))
-            ref_k = particle_steps(ref["series"], k)
-            var_k = particle_steps(r["series"], k)
+            ref_k = cost(ref, k)
+            var_k = cost(r, k)
             per_seed.append({
                 "seed": sd,
                 "speedup_cost": ref["particle_steps"] / r["particle_steps"],

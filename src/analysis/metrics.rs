@@ -303,10 +303,29 @@ fn kink_fit(pts: &[(f64, f64)]) -> Option<YieldFit> {
 /// yield when `sigma_from` is the yield stress). The returned slope is the compression slope
 /// -d log e / d log sigma_v (positive when e falls); `None` with fewer than 3 points.
 pub fn ncl_fit(sigma_v: &[f64], e: &[f64], sigma_from: f64) -> Option<LineFit> {
+    ncl_fit_between(sigma_v, e, sigma_from, f64::INFINITY)
+}
+
+/// Upper end of the matched NCL range of [`SimulationSummary::ncl_slope_short`], in units of
+/// the yield stress: the NCL is fitted from sigma_y to 1.4 sigma_y, the shortest post-yield
+/// range of the paper study's Weibull-modulus sweep (Fmax/d^2 at m = 5, seed 1: 8.2 to
+/// 11.5 MPa), so that runs of every modulus are compared over the same range.
+///
+/// [`SimulationSummary::ncl_slope_short`]: crate::analysis::SimulationSummary::ncl_slope_short
+pub const NCL_SHORT_SPAN: f64 = 1.4;
+
+/// [`ncl_fit`] over the points with `sigma_from` <= sigma_v <= `sigma_to` (Pa) only; `None`
+/// with fewer than 3 such points (with sigma_v > 0 and e > 0) or when they share one stress.
+pub fn ncl_fit_between(
+    sigma_v: &[f64],
+    e: &[f64],
+    sigma_from: f64,
+    sigma_to: f64,
+) -> Option<LineFit> {
     let (x, y): (Vec<f64>, Vec<f64>) = sigma_v
         .iter()
         .zip(e)
-        .filter(|(s, v)| **s >= sigma_from && **s > 0.0 && **v > 0.0)
+        .filter(|(s, v)| **s >= sigma_from && **s <= sigma_to && **s > 0.0 && **v > 0.0)
         .map(|(s, v)| (s.log10(), v.log10()))
         .unzip();
     if x.len() < 3 {
@@ -489,6 +508,60 @@ pub enum NoFractalFit {
         /// Diameter of the most populated class (the finest a run may reach), m.
         peak_diameter: f64,
     },
+}
+
+/// The cost of a run in particle-steps at the end of each recorded stage, cumulative:
+/// entry k = sum over stages i <= k of N_i (steps_i - steps_(i-1)), with N_i the particle
+/// count recorded at stage i (`/series/n_particles`), steps_i the time steps since the start
+/// at its end (`/series/steps`) and steps_(-1) = 0. Dimensionless (particles x steps); it does
+/// not depend on the machine or its load, unlike the wall-clock time. Empty for no stage.
+///
+/// The sums are made in integers and rounded once to f64, so they are exact below 2^53
+/// (about 9e15 particle-steps). The two arrays are read up to the shorter one.
+pub fn particle_steps(n_particles: &[u64], steps: &[u64]) -> Vec<f64> {
+    let mut prev = 0i128;
+    let mut total = 0i128;
+    n_particles
+        .iter()
+        .zip(steps)
+        .map(|(&n, &st)| {
+            total += n as i128 * (st as i128 - prev);
+            prev = st as i128;
+            total as f64
+        })
+        .collect()
+}
+
+/// Fractal dimension D by the older, cumulative rule: the least-squares slope of
+/// ln N(>= d) against ln d, N(>= d_k) the number of particles in class k and every coarser
+/// class, over the classes holding at least [`FRACTAL_MIN_COUNT`] particles (at least
+/// [`FRACTAL_MIN_CLASSES`] of them); D = -slope, dimensionless. Classes are (diameter in m,
+/// any order; count); classes of a diameter that is not finite and > 0 are left out. `None`
+/// with too few classes.
+///
+/// Unlike [`fractal_dimension`] it takes every populated class, the under-filled fine tail and
+/// the leftover original grains included (`docs/analysis.md`); it is kept because the
+/// committed speed-against-error tables compare runs cut short by a guard with it.
+pub fn fractal_dimension_cumulative(diameter: &[f64], count: &[u64]) -> Option<f64> {
+    let mut classes: Vec<(f64, u64)> = diameter
+        .iter()
+        .zip(count)
+        .filter(|(d, _)| **d > 0.0 && d.is_finite())
+        .map(|(&d, &c)| (d, c))
+        .collect();
+    classes.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut above = 0u64;
+    let (x, y): (Vec<f64>, Vec<f64>) = classes
+        .iter()
+        .filter_map(|&(d, c)| {
+            above += c;
+            (c >= FRACTAL_MIN_COUNT).then(|| (d.ln(), (above as f64).ln()))
+        })
+        .unzip();
+    if x.len() < FRACTAL_MIN_CLASSES {
+        return None;
+    }
+    linear_fit(&x, &y).map(|f| -f.slope)
 }
 
 /// Linear interpolation of y at `x0` on the points (x_i, y_i) sorted by x; clamped to the

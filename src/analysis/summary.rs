@@ -4,8 +4,9 @@
 //! `docs/analysis.md`.
 
 use super::metrics::{
-    compression_law_slope, fractal_dimension, interpolate, mean_std, ncl_fit, proportional_fit,
-    size_class_counts, yield_point, FractalFit,
+    compression_law_slope, fractal_dimension, fractal_dimension_cumulative, interpolate, mean_std,
+    ncl_fit, ncl_fit_between, particle_steps, proportional_fit, size_class_counts, yield_point,
+    FractalFit, NCL_SHORT_SPAN,
 };
 use super::trace::{breakage_trace, BreakageTrace};
 use crate::breakage::{Criterion, WeibullStrength};
@@ -50,6 +51,11 @@ pub struct SnapshotMetrics {
     pub fractal_d_max_m: Option<f64>,
     /// Intercept a of the fitted line log10 n = a - D log10 d (d in m, n the class count).
     pub fractal_intercept: Option<f64>,
+    /// D by the older, cumulative rule: -slope of ln N(>= d) against ln d over every class of
+    /// at least 10 particles ([`crate::analysis::metrics::fractal_dimension_cumulative`];
+    /// `None` with fewer than 3 such classes). Not the straight-range rule of
+    /// `fractal_dimension`: kept for the committed speed-against-error tables.
+    pub fractal_dimension_cumulative: Option<f64>,
     /// Diameter of the finest particle, m (`None` when the snapshot has no particle arrays).
     pub finest_diameter_m: Option<f64>,
     /// Particles finer than [`FINE_DIAMETER_M`] (`None` without particle arrays).
@@ -143,6 +149,13 @@ pub struct SimulationSummary {
     pub ncl_r2: Option<f64>,
     /// Stages in that fit.
     pub ncl_points: Option<usize>,
+    /// NCL slope over the matched range sigma_y <= sigma_v <= [`NCL_SHORT_SPAN`] sigma_y (1.4
+    /// times the yield), the stages at equilibrium, the same fit as `ncl_slope`; `None`
+    /// without a yield, for a run that did not reach that upper stress in equilibrium (its
+    /// range would be shorter) or with fewer than 3 stages in the range.
+    pub ncl_slope_short: Option<f64>,
+    /// Stages of that fit.
+    pub ncl_short_points: Option<usize>,
     /// The compression law's slope 1 / (2 b), b = 3/m (volume size effect).
     pub ncl_law_slope: Option<f64>,
     /// Fractal dimension D at the last snapshot, over the straight range of its size
@@ -206,6 +219,14 @@ pub struct SimulationSummary {
     pub comparable: bool,
     /// Wall-clock time at the last stage, s.
     pub wall_s: Option<f64>,
+    /// The run's cost in particle-steps, sum over the recorded stages of the stage's particle
+    /// count times its time steps (the last entry of `particle_steps_by_stage`; 0 for no
+    /// stage): deterministic, unlike `wall_s`.
+    pub particle_steps: Option<f64>,
+    /// The cost in particle-steps up to the end of each recorded stage, cumulative, one per
+    /// `/series` row ([`crate::analysis::metrics::particle_steps`]): the cost of a run to the
+    /// stress of any of its stages, e.g. the last one that two runs both recorded.
+    pub particle_steps_by_stage: Vec<f64>,
     /// Metrics of every snapshot (evolution with stress).
     pub snapshots: Vec<SnapshotMetrics>,
     /// The line of descent of the fine breakages (grains finer than [`FINE_DIAMETER_M`]), from
@@ -337,7 +358,7 @@ fn classes(s: &Snapshot, d0: f64) -> (Vec<f64>, Vec<u64>) {
 
 /// The scene configuration of a file: its `config_yaml`, or the defaults with the header's
 /// criterion and modulus (noted) when that does not parse.
-fn scene_config(
+pub(crate) fn scene_config(
     yaml: &str,
     criterion: &str,
     modulus: f64,
@@ -470,6 +491,10 @@ fn fill_series<'r>(out: &mut SimulationSummary, rows: &'r [SeriesRow]) -> Vec<&'
         out.n_broken = Some(last.n_broken);
         out.wall_s = Some(last.wall_s);
     }
+    let n: Vec<u64> = rows.iter().map(|r| r.n_particles).collect();
+    let steps: Vec<u64> = rows.iter().map(|r| r.steps).collect();
+    out.particle_steps_by_stage = particle_steps(&n, &steps);
+    out.particle_steps = Some(out.particle_steps_by_stage.last().copied().unwrap_or(0.0));
     let mut before = 0;
     for r in rows {
         let n = r.n_broken.saturating_sub(before);
@@ -533,6 +558,17 @@ fn fill_yield(out: &mut SimulationSummary, eq_rows: &[&SeriesRow], n0: u64) {
             out.notes
                 .push("no NCL fit: fewer than 3 stages beyond yield".into());
         }
+        // The matched range: only for a run that carried its upper stress in equilibrium.
+        let top = NCL_SHORT_SPAN * y.sigma_y;
+        if out
+            .equilibrium_stress_pa
+            .is_some_and(|s| s >= top * (1.0 - 1e-9))
+        {
+            if let Some(f) = ncl_fit_between(&sigma, &e, y.sigma_y, top) {
+                out.ncl_slope_short = Some(f.slope);
+                out.ncl_short_points = Some(f.n);
+            }
+        }
     }
 }
 
@@ -583,6 +619,7 @@ fn fill_snapshots(out: &mut SimulationSummary, path: &Path, snapshots: &[u32], d
             fractal_d_min_m: fit.map(|f| f.d_min),
             fractal_d_max_m: fit.map(|f| f.d_max),
             fractal_intercept: fit.map(|f| f.intercept),
+            fractal_dimension_cumulative: fractal_dimension_cumulative(&cd, &cn),
             finest_diameter_m: snap
                 .particles
                 .radius

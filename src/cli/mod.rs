@@ -107,6 +107,16 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Per-particle measures of one snapshot of a simulation file, as JSON: the four
+    /// criteria's characteristic stresses and nominal strengths, the minor principal axis
+    /// (see docs/analysis.md).
+    Particles {
+        /// The simulation's HDF5 file.
+        file: PathBuf,
+        /// Snapshot number [default: the last].
+        #[arg(long)]
+        snapshot: Option<u32>,
+    },
     /// Run one simulation of a scene YAML file, printing each stage.
     Sim {
         /// Scene YAML file (the schema of a campaign's `base`).
@@ -247,6 +257,7 @@ pub fn run(command: Command, command_line: &str) -> Result<Done, Error> {
         }
         Command::Status { dir } => Done::Text(render::status(&campaign::campaign_status(&dir)?)),
         Command::Summary { dir, json } => Done::Text(summary(&dir, json)?),
+        Command::Particles { file, snapshot } => Done::Text(particles(&file, snapshot)?),
         Command::Bench(a) => {
             bench::run(&a, command_line)?;
             Done::Text(String::new())
@@ -318,6 +329,16 @@ pub fn summary(dir: &Path, json: bool) -> Result<String, Error> {
         return Ok(format!("no simulation files (*.h5) in {}\n", dir.display()));
     }
     Ok(render::summary_table(&sims, &groups))
+}
+
+/// `dembreak particles FILE [--snapshot K]`: the per-particle measures of snapshot K (the
+/// last by default) as one JSON object ([`analysis::ParticleMeasures`]).
+pub fn particles(file: &Path, snapshot: Option<u32>) -> Result<String, Error> {
+    let m = analysis::file_particle_measures(file, snapshot)?;
+    let mut text = serde_json::to_string(&m)
+        .map_err(|e| Error::failed(format!("particle measures as JSON: {e}")))?;
+    text.push('\n');
+    Ok(text)
 }
 
 /// `dembreak sim SCENE.yaml [--out DIR]`: one simulation of a scene file, one line per stage;

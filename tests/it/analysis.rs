@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 
 use dembreak::analysis::metrics::{interpolate, mean_std};
 use dembreak::analysis::{
-    compression_law_slope, fractal_dimension, linear_fit, ncl_fit, proportional_fit,
-    size_class_counts, yield_point,
+    compression_law_slope, fractal_dimension, fractal_dimension_cumulative, linear_fit, ncl_fit,
+    ncl_fit_between, particle_steps, proportional_fit, size_class_counts, yield_point,
+    NCL_SHORT_SPAN,
 };
 use dembreak::breakage::{Criterion, SizeEffect, WeibullStrength};
 use dembreak::cli::summary as summary_main;
@@ -324,6 +325,95 @@ fn work_is_proportional_to_new_surface() {
     let (m, s, n) = mean_std(&[1.0, 2.0, 3.0, f64::NAN]);
     assert_eq!((m, n), (Some(2.0), 3));
     assert!((s.unwrap() - 1.0).abs() < 1e-12);
+}
+
+/// The cost in particle-steps of `scripts/studies/speed_vs_error.py`: each stage's particle
+/// count times the steps it took, summed stage by stage.
+#[test]
+fn the_cost_in_particle_steps_adds_each_stage_s_particles_times_its_steps() {
+    assert!(particle_steps(&[], &[]).is_empty());
+    assert_eq!(particle_steps(&[857], &[4000]), vec![857.0 * 4000.0]);
+    // 10 particles for 100 steps, 20 for 150, 30 for 50.
+    assert_eq!(
+        particle_steps(&[10, 20, 30], &[100, 250, 300]),
+        vec![1000.0, 4000.0, 5500.0]
+    );
+    // A series cut short in one column is read to the shorter one.
+    assert_eq!(
+        particle_steps(&[10, 20, 30], &[100, 250]),
+        vec![1000.0, 4000.0]
+    );
+    // Exact in integers: 30 000 particles over 3e11 steps, then one more step.
+    let big = particle_steps(&[30_000, 30_000], &[300_000_000_000, 300_000_000_001]);
+    assert_eq!(big, vec![9e15, 9e15 + 30_000.0]);
+}
+
+/// The older fractal rule kept for the speed-against-error tables: the slope of
+/// ln N(>= d) against ln d over the classes of at least 10 grains.
+#[test]
+fn the_cumulative_fractal_dimension_is_the_slope_of_the_number_coarser_than_each_class() {
+    let d0 = 2e-3;
+    let d: Vec<f64> = (0..7).map(|k| d0 * (-(k as f64) / 3.0).exp2()).collect();
+    // N(>= d_k) = 10 2^k: D = 3 exactly (d_k halves in volume per class); the finest class
+    // (4 grains) is under 10, left out of the fit.
+    let n = [10, 10, 20, 40, 80, 160, 4];
+    let dc = fractal_dimension_cumulative(&d, &n).unwrap();
+    assert!((dc - 3.0).abs() < 1e-12, "{dc}");
+    // Any order of the classes; the thin fine class does not move it.
+    let (rd, rn): (Vec<f64>, Vec<u64>) = d.iter().rev().zip(n.iter().rev()).unzip();
+    assert_eq!(fractal_dimension_cumulative(&rd, &rn), Some(dc));
+    assert_eq!(fractal_dimension_cumulative(&d[..6], &n[..6]), Some(dc));
+    // A thin coarse class is counted in N(>= d) of the finer ones but not fitted: with 5
+    // leftover grains on top, the fit is over ln(15 .. 315).
+    let mut d2 = vec![2.0 * d0];
+    d2.extend(&d);
+    let n2 = [5, 10, 10, 20, 40, 80, 160, 4];
+    let x: Vec<f64> = d[..6].iter().map(|v| v.ln()).collect();
+    let y: Vec<f64> = [15.0f64, 25.0, 45.0, 85.0, 165.0, 325.0]
+        .iter()
+        .map(|v| v.ln())
+        .collect();
+    let want = -linear_fit(&x, &y).unwrap().slope;
+    let got = fractal_dimension_cumulative(&d2, &n2).unwrap();
+    assert!((got - want).abs() < 1e-12, "{got} against {want}");
+    // Fewer than 3 classes of 10, one class, none: no D.
+    assert_eq!(fractal_dimension_cumulative(&d[..3], &[10, 10, 9]), None);
+    assert_eq!(fractal_dimension_cumulative(&[d0], &[857]), None);
+    assert_eq!(fractal_dimension_cumulative(&[], &[]), None);
+}
+
+/// The NCL over a stress range: the paper study's matched range from the yield to
+/// 1.4 times it.
+#[test]
+fn the_ncl_between_two_stresses_uses_only_the_stages_between_them() {
+    let sigma = stages(160);
+    // Slope 0.02 below 8 MPa, 0.5 from 8 to 12 MPa, 0.3 beyond.
+    let e: Vec<f64> = sigma
+        .iter()
+        .map(|&s| {
+            let (a, b) = (8e6, 12e6);
+            let ea = 0.7;
+            if s < a {
+                ea * (s / a).powf(-0.02)
+            } else if s <= b {
+                ea * (s / a).powf(-0.5)
+            } else {
+                ea * (b / a).powf(-0.5) * (s / b).powf(-0.3)
+            }
+        })
+        .collect();
+    let f = ncl_fit_between(&sigma, &e, 8e6, NCL_SHORT_SPAN * 8e6).unwrap();
+    assert!((f.slope - 0.5).abs() < 1e-9, "{}", f.slope);
+    assert_eq!(f.n, 26); // 8.0, 8.125, ..., 11.125 MPa
+                         // Open above, it is the NCL fit of the whole rest.
+    assert_eq!(
+        ncl_fit_between(&sigma, &e, 8e6, f64::INFINITY),
+        ncl_fit(&sigma, &e, 8e6)
+    );
+    // Fewer than 3 stages in the range, one stage, none: no fit.
+    assert!(ncl_fit_between(&sigma, &e, 8e6, 8.2e6).is_none());
+    assert!(ncl_fit_between(&sigma[..1], &e[..1], 0.0, 1e9).is_none());
+    assert!(ncl_fit_between(&[], &[], 0.0, 1e9).is_none());
 }
 
 // ---------------------------------------------------------------------------------------
@@ -678,6 +768,29 @@ fn summary_of_synthetic_files_has_the_keys_and_the_known_answers() {
         let last = evo.last().unwrap();
         assert_eq!(last["fractal_dimension"], o["fractal_dimension"]);
         assert!(evo[0]["fractal_dimension"].is_null());
+        // The cumulative rule at every snapshot: none before yield (one class), and at the
+        // end the slope of N(>= d) = N_TOP 2^(k D / 3), every class of >= 10 grains fitted.
+        assert!(evo[0]["fractal_dimension_cumulative"].is_null());
+        let dc = last["fractal_dimension_cumulative"].as_f64().unwrap();
+        assert!((dc - D_TRUE).abs() < 0.05, "{dc}");
+        // The NCL is one straight line of slope 0.5 from the yield on: the matched range
+        // (sigma_y to 1.4 sigma_y, 125 kPa stages) gives the same slope.
+        assert!((f("ncl_slope_short") - 0.5).abs() < 1e-9);
+        let pts = o["ncl_short_points"].as_u64().unwrap() as f64;
+        let want = (NCL_SHORT_SPAN - 1.0) * t.sigma_y / 125e3;
+        assert!((pts - want).abs() <= 1.0, "{pts} stages, about {want}");
+        // The cost: stage k (1000 steps each) times its particle count.
+        let by_stage: Vec<f64> = o["particle_steps_by_stage"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(by_stage.len(), 160);
+        let n0 = SceneConfig::default().sample.n_particles as f64;
+        assert_eq!(by_stage[0], 1000.0 * n0);
+        assert_eq!(f("particle_steps"), *by_stage.last().unwrap());
+        assert!(by_stage.windows(2).all(|w| w[1] > w[0]));
     }
     let g = groups[0];
     assert_eq!(g["name"], "q-m3.3");
@@ -813,12 +926,34 @@ fn a_run_stopped_inside_a_stage_reports_the_stress_it_last_carried_in_equilibriu
     assert_eq!(b["equilibrium_void_ratio"], a["final_void_ratio"]);
     assert_eq!(b["equilibrium_n_particles"], a["n_particles"]);
     assert_eq!(f(&b, "n_particles"), f(&a, "n_particles") + 361.0);
+    // The cut stage's cost is counted: its 75 000 steps times its particles, on top of the
+    // whole run's stages, which are the same.
+    assert_eq!(
+        f(&b, "particle_steps"),
+        f(&a, "particle_steps") + 75_000.0 * f(&b, "n_particles")
+    );
+    let stages = |o: &serde_json::Value| o["particle_steps_by_stage"].as_array().unwrap().clone();
+    assert_eq!(stages(&b)[..stages(&a).len()], stages(&a)[..]);
+    // The matched NCL range is fitted over the stages at equilibrium only.
+    assert_eq!(a["ncl_slope_short"], b["ncl_slope_short"]);
     // The largest avalanche: the cut stage's 361 breakages, at its recorded stress; the whole
     // run breaks 0.5 n0 (0.125 / 8.3) = 6-7 grains a stage past its yield.
     assert_eq!(b["max_stage_breakages"], 361);
     assert!((f(&b, "max_stage_breakages_sigma_pa") - 28e6).abs() < 1.0);
     let most = f(&a, "max_stage_breakages");
     assert!((6.0..=7.0).contains(&most), "{most}");
+    // A run stopped before 1.4 times its yield (20 MPa in equilibrium, yield near 15 MPa)
+    // has a yield and an NCL, but no slope over the matched range.
+    let early_dir = dir.join("early");
+    std::fs::create_dir_all(&early_dir).unwrap();
+    write_synthetic_stopped(&early_dir, Criterion::Q, 1, 15e6, End::Cut);
+    let c = one(&early_dir);
+    assert!(c["yield_stress_pa"].as_f64().is_some(), "{c}");
+    assert!(c["ncl_slope"].as_f64().is_some(), "{c}");
+    assert!(
+        c["ncl_slope_short"].is_null() && c["ncl_short_points"].is_null(),
+        "{c}"
+    );
     for k in [
         "yield_stress_pa",
         "ncl_slope",
