@@ -1071,3 +1071,59 @@ print(n_common_error(long, long), n_common_error({"n_particles": []}, long))
     assert_eq!(v[2], 0.0, "{v:?}");
     assert!(v[3].is_nan(), "{v:?}");
 }
+
+/// `dembreak particles FILE [--snapshot K]`: one entry per particle of the snapshot asked for
+/// (the last by default), the run's own criterion giving `particles/char_stress` back, and an
+/// error naming the snapshot a file lacks.
+#[test]
+fn the_particles_command_gives_one_entry_per_particle_of_the_snapshot() {
+    let _g = serial();
+    let dir = scratch("particles");
+    let t = write_synthetic(&dir, Criterion::P, 1, 8.3e6);
+    let file = dir.join(format!("{}.h5", t.name));
+    let run = |args: &[&str]| {
+        crate::common::bin()
+            .arg("particles")
+            .arg(&file)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", crate::common::text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["snapshot"], 19);
+    assert_eq!(v["criterion"], "p");
+    let snap = dembreak::io::read_snapshot(&file, 19).unwrap();
+    let n = snap.particles.len();
+    assert!(n > 857, "{n}");
+    let arr = |o: &serde_json::Value| o.as_array().unwrap().clone();
+    for key in ["id", "diameter_m", "fmax_n", "minor_axis_nz"] {
+        assert_eq!(arr(&v[key]).len(), n, "{key}");
+    }
+    // The synthetic stress is isotropic, c in every direction: p = c (the stored
+    // characteristic stress, the run's criterion), sigma1 = c, q = 0, no minor axis; no
+    // contacts, so Fmax/d^2 = 0.
+    let p = arr(&v["char_stress_pa"]["p"]);
+    for (i, c) in snap.particles.char_stress.iter().enumerate() {
+        let got = p[i].as_f64().unwrap();
+        assert!((got - c).abs() <= 1e-12 * c, "{i}: {got} against {c}");
+    }
+    assert!(arr(&v["char_stress_pa"]["q"])
+        .iter()
+        .all(|q| q.as_f64().unwrap().abs() < 1e-6));
+    assert!(arr(&v["minor_axis_nz"]).iter().all(|z| z.is_null()));
+    assert!(arr(&v["char_stress_pa"]["fmax"])
+        .iter()
+        .all(|f| f.as_f64() == Some(0.0)));
+    assert_eq!(arr(&v["nominal_strength_pa"]["sigma1"]).len(), n);
+    // An earlier snapshot: the prepared grains only.
+    let o = run(&["--snapshot", "0"]);
+    let v0: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(arr(&v0["id"]).len(), 857);
+    // A snapshot the file lacks is bad input (exit 2), named.
+    let o = run(&["--snapshot", "99"]);
+    assert_eq!(o.status.code(), Some(2), "{}", crate::common::text(&o));
+    assert!(crate::common::text(&o).contains("no snapshot 99"));
+    std::fs::remove_dir_all(&dir).ok();
+}
