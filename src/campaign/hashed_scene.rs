@@ -21,8 +21,8 @@
 
 use crate::dynamics::Material;
 use crate::oedometer::config::{
-    BreakageConfig, LoadingConfig, NumericsConfig, OutputConfig, SampleConfig, StopConfig,
-    WallsConfig,
+    BreakageConfig, EquilibriumTest, LoadingConfig, NumericsConfig, OutputConfig, SampleConfig,
+    StopConfig, WallsConfig,
 };
 use crate::oedometer::procedure::ProcedureConfig;
 use crate::oedometer::SceneConfig;
@@ -60,6 +60,10 @@ struct HashedNumerics<'a> {
     /// Added 2026-12-22; before it, fines-scaled runs had no guard.
     #[serde(skip_serializing_if = "is_false")]
     fines_impact_guard: bool,
+    /// Added 2026-12-22 with `load_change_tolerance`; both left out at the unbalanced-force
+    /// test, which every run had before.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    equilibrium_test: Option<(EquilibriumTest, f64)>,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -90,6 +94,8 @@ impl<'a> HashedScene<'a> {
             fines_inertia_diameter,
             sort_after_breakage,
             fines_impact_guard,
+            equilibrium_test,
+            load_change_tolerance,
         } = numerics;
         Self {
             seed: *seed,
@@ -108,6 +114,8 @@ impl<'a> HashedScene<'a> {
                 fines_inertia_diameter,
                 sort_after_breakage: *sort_after_breakage,
                 fines_impact_guard: *fines_impact_guard && fines_inertia_diameter.is_some(),
+                equilibrium_test: (*equilibrium_test != EquilibriumTest::UnbalancedForce)
+                    .then_some((*equilibrium_test, *load_change_tolerance)),
             },
             stop,
             output,

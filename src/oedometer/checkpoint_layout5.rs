@@ -89,6 +89,7 @@ impl From<Checkpoint5> for Checkpoint {
                     fines_inertia_diameter: n.fines_inertia_diameter,
                     sort_after_breakage: false,
                     fines_impact_guard: n.fines_inertia_diameter.is_none(),
+                    ..NumericsConfig::default()
                 },
                 stop: s.stop,
                 output: s.output,
@@ -133,6 +134,7 @@ impl From<Numerics6> for NumericsConfig {
             fines_inertia_diameter: n.fines_inertia_diameter,
             sort_after_breakage: n.sort_after_breakage,
             fines_impact_guard: n.fines_inertia_diameter.is_none(),
+            ..NumericsConfig::default()
         }
     }
 }

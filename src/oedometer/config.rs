@@ -311,6 +311,29 @@ pub struct NumericsConfig {
     /// wall (docs/physics.md, the impact condition). No effect without fines scaling.
     /// Default true.
     pub fines_impact_guard: bool,
+    /// What an equilibrium search waits for, besides the platen stress of a search to a
+    /// target: `unbalanced_force` (the unbalanced-force ratio within
+    /// `loading.unbalanced_force_tolerance`) or `load_change` (what the next breakage check
+    /// reads: no grain's characteristic stress over strength changes by more than
+    /// `load_change_tolerance` between two checks `loading.check_interval` steps apart).
+    /// Default `unbalanced_force` (docs/physics.md, "Oedometer procedure").
+    pub equilibrium_test: EquilibriumTest,
+    /// With `equilibrium_test: load_change`: the largest change of any grain's ratio of
+    /// characteristic stress to strength between two checks, dimensionless, > 0. Default
+    /// 0.01.
+    pub load_change_tolerance: f64,
+}
+
+/// What an equilibrium search waits for ([`NumericsConfig::equilibrium_test`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EquilibriumTest {
+    /// The mean resultant force against the mean contact force.
+    #[default]
+    UnbalancedForce,
+    /// The change of every grain's characteristic stress over strength between two checks
+    /// (the unbalanced force where no grain can break).
+    LoadChange,
 }
 
 impl Default for NumericsConfig {
@@ -324,6 +347,8 @@ impl Default for NumericsConfig {
             fines_inertia_diameter: None,
             sort_after_breakage: false,
             fines_impact_guard: true,
+            equilibrium_test: EquilibriumTest::UnbalancedForce,
+            load_change_tolerance: 0.01,
         }
     }
 }
@@ -446,6 +471,10 @@ impl SceneConfig {
             .integration()
             .validate()
             .map_err(|e| e.in_section("numerics"))?;
+        positive(
+            "numerics.load_change_tolerance",
+            self.numerics.load_change_tolerance,
+        )?;
         self.validate_stop_and_output()
     }
 

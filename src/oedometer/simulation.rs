@@ -11,7 +11,7 @@
 //! [`Simulation::run_stage_with`]) continues the stage bit for bit.
 
 use super::checkpoint_layout5::{Checkpoint5, Checkpoint6};
-use super::config::{CapBasis, ReleaseConfig, ReleaseMode, SceneConfig};
+use super::config::{CapBasis, EquilibriumTest, ReleaseConfig, ReleaseMode, SceneConfig};
 use super::procedure::{RoundCheck, RoundPlaten, SiblingContact};
 use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
 use super::search_trace::{SearchKind, SearchTrace};
@@ -189,6 +189,12 @@ pub struct Simulation {
     /// default, also after loading a checkpoint) records nothing. Not saved in checkpoints.
     pub search_trace: Option<Vec<SearchTrace>>,
 }
+
+/// The ratios of the previous check of an equilibrium search with the `load_change` test
+/// ([`Simulation::load_ratios`]); empty before its first check. Not part of a checkpoint:
+/// a search is never saved in the middle.
+#[derive(Default)]
+struct LoadRatios(Vec<f64>);
 
 /// Everything a simulation needs to continue exactly where it stopped.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -524,12 +530,13 @@ impl Simulation {
             .then(|| SearchTrace::start(kind, after_round));
         let mut ke_peak = f64::NEG_INFINITY;
         let mut steps = 0u64;
+        let mut ratios = LoadRatios::default();
         let eq = loop {
             self.platen_steps(l.check_interval, mode)?;
             steps += l.check_interval;
             let stress_ok = kind == SearchKind::Target
                 && (self.sigma_v() - self.target).abs() <= l.stress_tolerance * self.target;
-            let ufr_ok = self.world.unbalanced_force_ratio() <= l.unbalanced_force_tolerance;
+            let ufr_ok = self.balance_reached(&mut ratios);
             if let Some(t) = trace.as_mut() {
                 let ke = self.world.particles.kinetic_energy_integrated();
                 t.check(
@@ -556,6 +563,49 @@ impl Simulation {
             all.push(t);
         }
         Ok(eq)
+    }
+
+    /// The balance half of an equilibrium test (`numerics.equilibrium_test`): the
+    /// unbalanced-force ratio within `loading.unbalanced_force_tolerance`, or, with
+    /// `load_change`, no grain's characteristic stress over strength changed by more than
+    /// `numerics.load_change_tolerance` since the previous check of the same search, whose
+    /// ratios `prev` holds (never at a search's first check, nor after the particle count
+    /// changed). Without breakage (no strengths), the unbalanced force.
+    fn balance_reached(&self, prev: &mut LoadRatios) -> bool {
+        let n = &self.config.numerics;
+        if n.equilibrium_test == EquilibriumTest::UnbalancedForce || self.weibull.is_none() {
+            return self.world.unbalanced_force_ratio()
+                <= self.config.loading.unbalanced_force_tolerance;
+        }
+        let now = self.load_ratios();
+        let ok = prev.0.len() == now.len()
+            && !now.is_empty()
+            && prev
+                .0
+                .iter()
+                .zip(&now)
+                .all(|(a, b)| (a - b).abs() <= n.load_change_tolerance);
+        prev.0 = now;
+        ok
+    }
+
+    /// Each grain's characteristic stress over its strength as a breakage check sees it
+    /// (0 for a grain that cannot break), in slot order.
+    pub fn load_ratios(&self) -> Vec<f64> {
+        let loads = self.check_loads();
+        let p = &self.world.particles;
+        let crit = self.config.breakage.criterion;
+        (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                if !p.strength[i].is_finite() {
+                    return 0.0;
+                }
+                let pr = principal_stresses(loads.stress[i]);
+                crit.characteristic_stress(&pr.values, loads.fmax[i], 2.0 * p.radius[i])
+                    / p.strength[i]
+            })
+            .collect()
     }
 
     /// Whether the top platen moves at `loading.max_platen_speed` (the servo's cap).

@@ -16,6 +16,7 @@ mod core_determinism;
 mod core_energy;
 mod core_impact;
 mod core_stress;
+mod equilibrium;
 mod fines_inertia;
 mod hard_cases;
 mod io_hdf5;
