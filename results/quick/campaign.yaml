@@ -1,6 +1,9 @@
 # Quick campaign: the paper's four criteria on the paper's sample (857 grains of 2 mm in a
-# 20 mm cylinder, e0 = 0.75, silica, Weibull m = 3.3, 41.7 MPa at 2 mm), scaled to go past
-# yield into the normal compression line in minutes on a 2-core machine:
+# 20 mm cylinder, e0 = 0.75, silica, Weibull m = 3.3, 41.7 MPa at 2 mm), with the breakage
+# loop the paper describes, as the paper study runs it (campaigns/paper.yaml; docs/physics.md,
+# "The stage procedure the paper study runs": the ramp release, the platen held during a
+# stage's rounds, each check at rest, the sibling left out of a fragment's stress), scaled to
+# go past yield into the normal compression line in minutes on a 2-core machine:
 # - density scaling x1000 (inertia only: the time step grows by sqrt(1000) ~ 32);
 # - 1 MPa stress increments (the paper: 125 kPa) up to 25 MPa (the paper: 50 MPa), with
 #   2 % equilibrium tolerances (default 1 %);
@@ -12,10 +15,10 @@
 #   limit it scales at most 10x, the fragments of 79-250 um), so the time step stays that of
 #   a 0.25 mm grain;
 # - a Verlet skin of one smallest diameter (numerics.skin_factor 1.0: speed only);
-# - at most 7000 particles: the deterministic end of the Fmax/d^2 run (inside its stage to
-#   24 MPa) and of the p run (about 15 MPa), the same on every machine. The job ends on
+# - at most 7000 particles: the deterministic end of the p run (inside its stage to 17 MPa),
+#   the same on every machine; the other three reach 25 MPa. The job ends on
 #   these limits only (stress and particle count); the 3600 s of wall-clock time per
-#   simulation is a safety net about nine times the dearest run's time on an idle 2-core
+#   simulation is a safety net about six times the dearest run's time on a loaded 2-core
 #   machine, and a run it stops is reported as not comparable (docs/analysis.md).
 # The two dearest criteria are listed first, so that a 2-core machine's two workers start
 # with them and the two cheap ones fill in after. Each shortcut's measured error:
@@ -36,6 +39,10 @@ base:
     fmax_strength: 41.7e6
     separation_steps: 200
     min_diameter: 1.0e-4
+  procedure:
+    round_platen: hold
+    check: at_rest
+    sibling_contact: exclude
   numerics:
     density_scale: 1000
     fines_inertia_diameter: 2.5e-4
