@@ -18,8 +18,10 @@
 # separation steps (results/speed-vs-error/, results/paper-separation/); the fines' inertia
 # scaled below 0.1 mm (numerics.fines_inertia_diameter), so that the time step stops following
 # the finest fragment: bitwise inert until the first fragment finer than 0.1 mm appears (at
-# 27-32 MPa in q), then e within 0.015 of the unscaled run at the same seed (seed sd of e
-# there 0.006-0.01; results/procedure/README.md). Guards: 30000 particles, a time step below
+# 27-32 MPa in q), then e within 0.015 of the unscaled run at the same seed, up to 2.7-5 seed
+# sd where the unscaled runs are about to stop (results/procedure/README.md); each fine's
+# factor bounded by the impact condition (numerics.fines_impact_guard, on by default).
+# Guards: 30000 particles, a time step below
 # 5e-8 s (the paper also stopped "when the time step became uneconomical").
 # Run one simulation per core, resumable, each finished summary into results/paper/runs/paper/:
 #   bash scripts/paper/paper_plan.sh BINARY RUNS_DIR      (the order: scripts/paper/paper_plan.txt)
