@@ -1,7 +1,14 @@
 #!/usr/bin/env python3
 """The paper study's table and Weibull-modulus sweep, from the committed per-run summaries.
 
-Usage: scripts/python scripts/paper/paper_study.py RESULTS_DIR        (e.g. results/paper)
+Usage: scripts/python scripts/paper/paper_study.py RESULTS_DIR [--label CAMPAIGN=HEADING]...
+                                                  [--previous DIR]
+e.g.   scripts/python scripts/paper/paper_study.py results/paper --label paper=dembreak \
+           --previous results/archive/paper-full-release
+
+A column per campaign of the study that has runs in RESULTS_DIR (`paper`, and where present
+`paper-limit`, `paper-ramp`); --label renames a column's heading; --previous DIR adds the
+`paper` runs of an earlier study (DIR/runs/paper/) as a last column, "first study".
 
 Reads RESULTS_DIR/runs/<campaign>/<sim>.json (`dembreak summary --json` of each finished
 simulation, written by scripts/paper/paper_queue.sh) and, for the fines of p, <sim>.run.json
@@ -16,7 +23,7 @@ table.md, table.json  one row per measure, per criterion the paper's value besid
                       mean +- sample standard deviation over the seeds of campaign `paper`,
                       and the same for `paper-limit` (0.1 mm comminution limit) and
                       `paper-ramp` (dembreak's release), with the number of runs
-m_sweep.png, m_sweep.json  NCL slope against m/6 (the compression law's 1/(2b), b = 3/m) for
+m_sweep.png, m_sweep.json  (where RESULTS_DIR has `paper-m-sweep` runs) NCL slope against m/6 (the compression law's 1/(2b), b = 3/m) for
                       q and Fmax/d^2 (campaigns `paper-m-sweep` and, for m = 3.3, `paper`), with
                       the least-squares line and the 95 % confidence interval of its slope;
                       and, per run that reached SHORT_RANGE times its yield in equilibrium, the
@@ -151,27 +158,37 @@ def stats(vals):
 
 
 # The table's columns per criterion after the paper's value: (campaign, heading, key in
-# table.json).
+# table.json); a campaign without runs in the results folder has no column.
 VARIANTS = [("paper", "dembreak (paper release)", "dembreak"),
             ("paper-limit", "0.1 mm limit", "limit"),
             ("paper-ramp", "ramp", "ramp")]
 
 
-def table(results):
-    by = {v[0]: runs(results, v[0]) for v in VARIANTS}
+def columns(results, labels, previous):
+    """The table's columns: (runs, heading, key in table.json)."""
+    out = [(runs(results, camp), labels.get(camp, head), key)
+           for camp, head, key in VARIANTS]
+    out = [c for c in out if c[0]]
+    if previous:
+        out.append((runs(previous, "paper"), "first study", "first_study"))
+    return out
+
+
+def table(results, labels=None, previous=None):
+    cols = columns(results, labels or {}, previous)
     rows, data = [], {}
     head = "| measure | " + " | ".join(
-        " | ".join(["%s: paper" % c] + ["%s: %s" % (c, h) for _, h, _ in VARIANTS])
+        " | ".join(["%s: paper" % c] + ["%s: %s" % (c, h) for _, h, _ in cols])
         for c in CRITERIA) + " |"
     rows.append(head)
-    rows.append("|" + "---|" * (1 + (1 + len(VARIANTS)) * len(CRITERIA)))
+    rows.append("|" + "---|" * (1 + (1 + len(cols)) * len(CRITERIA)))
     for key in PAPER:
         cells = []
         for c in CRITERIA:
             entry = {"paper": PAPER[key][c]}
             cells.append(PAPER[key][c])
-            for camp, _, k in VARIANTS:
-                vals = [measures(s)[key] for s in by[camp] if s["criterion"] == c]
+            for group, _, k in cols:
+                vals = [measures(s)[key] for s in group if s["criterion"] == c]
                 entry[k] = vals
                 cells.append(stats(vals))
             data.setdefault(c, {})[key] = entry
@@ -289,12 +306,17 @@ def sweep(results):
     return pts, x, y, fit
 
 
-def main(results):
-    rows, data, stops = table(results)
+def main(results, labels=None, previous=None):
+    rows, data, stops = table(results, labels, previous)
     with open(os.path.join(results, "table.md"), "w") as f:
         f.write("# The paper's measures against dembreak's (scripts/paper/paper_study.py)\n\n")
         f.write("\n".join(rows) + "\n\n## Runs\n\n")
         f.write("\n".join(stops) + "\n")
+    if not runs(results, "paper-m-sweep"):
+        with open(os.path.join(results, "table.json"), "w") as f:
+            json.dump({"criteria": data, "runs": stops}, f, indent=1)
+        print(os.path.join(results, "table.md"))
+        return
     pts, x, y, fit = sweep(results)
     short = [ncl_short(s) for s in pts]
     fit_short = line([a for a, b in zip(x, short) if b is not None],
@@ -351,6 +373,17 @@ def main(results):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 2:
+    args = sys.argv[1:]
+    if not args or args[0].startswith("-"):
         sys.exit(__doc__)
-    main(sys.argv[1])
+    labels, previous, rest = {}, None, args[1:]
+    while rest:
+        opt = rest.pop(0)
+        if opt == "--label" and rest and "=" in rest[0]:
+            camp, head = rest.pop(0).split("=", 1)
+            labels[camp] = head
+        elif opt == "--previous" and rest:
+            previous = rest.pop(0)
+        else:
+            sys.exit("paper_study.py: unknown or incomplete option %r\n\n%s" % (opt, __doc__))
+    main(args[0], labels, previous)
