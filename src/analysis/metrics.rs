@@ -396,6 +396,18 @@ pub struct FractalFit {
     pub d_max: f64,
 }
 
+/// The size classes (diameter in m, count) whose diameter is finite and > 0, coarsest first.
+fn classes_coarse_first(diameter: &[f64], count: &[u64]) -> Vec<(f64, u64)> {
+    let mut classes: Vec<(f64, u64)> = diameter
+        .iter()
+        .zip(count)
+        .filter(|(d, _)| **d > 0.0 && d.is_finite())
+        .map(|(&d, &c)| (d, c))
+        .collect();
+    classes.sort_by(|a, b| b.0.total_cmp(&a.0));
+    classes
+}
+
 /// Fractal dimension D of a discrete size distribution given as classes (diameter in m, any
 /// order; count), with classes a factor 2^(1/3) apart (those of the two-way split; a class
 /// missing from the list holds no particle).
@@ -421,13 +433,7 @@ pub struct FractalFit {
 /// outside the range. `Err` with the reason when no run qualifies: a mono-disperse or barely
 /// crushed sample, or a uniform one (its counts curve over any three classes).
 pub fn fractal_dimension(diameter: &[f64], count: &[u64]) -> Result<FractalFit, NoFractalFit> {
-    let mut classes: Vec<(f64, u64)> = diameter
-        .iter()
-        .zip(count)
-        .filter(|(d, _)| **d > 0.0 && d.is_finite())
-        .map(|(&d, &c)| (d, c))
-        .collect();
-    classes.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let classes = classes_coarse_first(diameter, count);
     let Some(&(d_top, _)) = classes.first() else {
         return Err(NoFractalFit::NoParticles);
     };
@@ -543,13 +549,7 @@ pub fn particle_steps(n_particles: &[u64], steps: &[u64]) -> Vec<f64> {
 /// the leftover original grains included (`docs/analysis.md`); it is kept because the
 /// committed speed-against-error tables compare runs cut short by a guard with it.
 pub fn fractal_dimension_cumulative(diameter: &[f64], count: &[u64]) -> Option<f64> {
-    let mut classes: Vec<(f64, u64)> = diameter
-        .iter()
-        .zip(count)
-        .filter(|(d, _)| **d > 0.0 && d.is_finite())
-        .map(|(&d, &c)| (d, c))
-        .collect();
-    classes.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let classes = classes_coarse_first(diameter, count);
     let mut above = 0u64;
     let (x, y): (Vec<f64>, Vec<f64>) = classes
         .iter()
