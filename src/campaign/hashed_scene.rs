@@ -13,7 +13,8 @@
 //! (2026-12-22), left out where it changes nothing or is off, the runs before it: without
 //! fines scaling, or with the guard off. With fines scaling and the guard on (its default) it
 //! enters the hash, so that a folder of fines-scaled runs made before the guard is not
-//! continued with it.
+//! continued with it. `numerics.equilibrium_test` (with `load_change_tolerance`) and
+//! `numerics.relaxation` (2026-12-22) are left out at their defaults.
 //!
 //! The views below serialise the fields of [`SceneConfig`] and [`NumericsConfig`] in their
 //! declaration order; each is built by destructuring, so a new field does not compile until
@@ -21,8 +22,8 @@
 
 use crate::dynamics::Material;
 use crate::oedometer::config::{
-    BreakageConfig, EquilibriumTest, LoadingConfig, NumericsConfig, OutputConfig, SampleConfig,
-    StopConfig, WallsConfig,
+    BreakageConfig, EquilibriumTest, LoadingConfig, NumericsConfig, OutputConfig, Relaxation,
+    SampleConfig, StopConfig, WallsConfig,
 };
 use crate::oedometer::procedure::ProcedureConfig;
 use crate::oedometer::SceneConfig;
@@ -64,6 +65,13 @@ struct HashedNumerics<'a> {
     /// test, which every run had before.
     #[serde(skip_serializing_if = "Option::is_none")]
     equilibrium_test: Option<(EquilibriumTest, f64)>,
+    /// Added 2026-12-22; left out at `damping`, what every run had before.
+    #[serde(skip_serializing_if = "is_damping")]
+    relaxation: Relaxation,
+}
+
+fn is_damping(r: &Relaxation) -> bool {
+    *r == Relaxation::Damping
 }
 
 fn is_false(b: &bool) -> bool {
@@ -96,6 +104,7 @@ impl<'a> HashedScene<'a> {
             fines_impact_guard,
             equilibrium_test,
             load_change_tolerance,
+            relaxation,
         } = numerics;
         Self {
             seed: *seed,
@@ -116,6 +125,7 @@ impl<'a> HashedScene<'a> {
                 fines_impact_guard: *fines_impact_guard && fines_inertia_diameter.is_some(),
                 equilibrium_test: (*equilibrium_test != EquilibriumTest::UnbalancedForce)
                     .then_some((*equilibrium_test, *load_change_tolerance)),
+                relaxation: *relaxation,
             },
             stop,
             output,

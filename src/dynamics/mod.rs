@@ -12,6 +12,7 @@ pub mod contact_model;
 pub mod integration;
 pub mod material;
 pub mod particles;
+pub mod relaxation;
 
 pub use contact_law::ContactLaw;
 pub use integration::IntegrationParameters;

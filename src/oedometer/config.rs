@@ -322,6 +322,23 @@ pub struct NumericsConfig {
     /// characteristic stress to strength between two checks, dimensionless, > 0. Default
     /// 0.01.
     pub load_change_tolerance: f64,
+    /// How an equilibrium search relaxes the packing: `damping` (local damping, the same
+    /// dynamics as the rest of the stage) or `fire` (the FIRE rule on the grains' velocities
+    /// instead of local damping, [`crate::dynamics::relaxation`]: each grain turned toward
+    /// its force while the power is positive, every grain stopped when it is not). The
+    /// separation steps are dynamics and keep local damping. Default `damping`.
+    pub relaxation: Relaxation,
+}
+
+/// How an equilibrium search relaxes the packing ([`NumericsConfig::relaxation`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Relaxation {
+    /// Local damping alone.
+    #[default]
+    Damping,
+    /// The FIRE rule, without local damping.
+    Fire,
 }
 
 /// What an equilibrium search waits for ([`NumericsConfig::equilibrium_test`]).
@@ -349,6 +366,7 @@ impl Default for NumericsConfig {
             fines_impact_guard: true,
             equilibrium_test: EquilibriumTest::UnbalancedForce,
             load_change_tolerance: 0.01,
+            relaxation: Relaxation::Damping,
         }
     }
 }

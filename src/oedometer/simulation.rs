@@ -11,7 +11,9 @@
 //! [`Simulation::run_stage_with`]) continues the stage bit for bit.
 
 use super::checkpoint_layout5::{Checkpoint5, Checkpoint6};
-use super::config::{CapBasis, EquilibriumTest, ReleaseConfig, ReleaseMode, SceneConfig};
+use super::config::{
+    CapBasis, EquilibriumTest, Relaxation, ReleaseConfig, ReleaseMode, SceneConfig,
+};
 use super::procedure::{RoundCheck, RoundPlaten, SiblingContact};
 use super::sample::{self, platen_gap, PrepReport, WALL_TOP};
 use super::search_trace::{SearchKind, SearchTrace};
@@ -20,6 +22,7 @@ use crate::breakage::inherit::inherited_overlaps;
 use crate::breakage::{principal_stresses, WeibullStrength};
 use crate::dynamics::integration::fines_inertia_factor;
 use crate::dynamics::particles::NewParticle;
+use crate::dynamics::relaxation::Fire;
 use crate::error::{CheckpointError, Error, InvalidValue};
 use crate::geometry::volume::{solid_volume, SolidVolume};
 use crate::io::{wall_contact_id, BreakageRow, PartnerKind};
@@ -470,12 +473,29 @@ impl Simulation {
     /// Runs `n` steps with the top platen moved as `mode` says ([`RoundPlaten`]): the servo
     /// towards the target, held still, or the servo only away from the sample.
     pub fn platen_steps(&mut self, n: u64, mode: RoundPlaten) -> Result<(), StepError> {
+        self.relaxed_steps(n, mode, None)
+    }
+
+    /// [`Simulation::platen_steps`], with the FIRE rule applied before each step where
+    /// `fire` holds its state ([`crate::dynamics::relaxation`]), and then without local
+    /// damping (the rule is the relaxation; the scene's damping is restored after the steps,
+    /// whatever their outcome).
+    fn relaxed_steps(
+        &mut self,
+        n: u64,
+        mode: RoundPlaten,
+        mut fire: Option<&mut Fire>,
+    ) -> Result<(), StepError> {
         self.bound_time_step();
         let target = self.target;
         let a = area(&self.config);
         let gain = self.config.loading.servo_gain;
         let vmax = self.config.loading.max_platen_speed;
-        self.world.run_with(n, move |w| {
+        let damping = self.world.params.local_damping;
+        if fire.is_some() {
+            self.world.params.local_damping = 0.0;
+        }
+        let r = self.world.run_with(n, move |w| {
             let top = &w.walls[WALL_TOP];
             let sigma = top.force[2] / a;
             let err = target - sigma;
@@ -491,7 +511,12 @@ impl Simulation {
                 RoundPlaten::Retract => v.min(0.0),
             };
             w.walls[WALL_TOP].velocity = [0.0, 0.0, -v];
-        })
+            if let Some(f) = fire.as_deref_mut() {
+                f.apply(&mut w.particles);
+            }
+        });
+        self.world.params.local_damping = damping;
+        r
     }
 
     /// Lets the packing settle with the platen as `mode` says until the unbalanced-force
@@ -531,8 +556,9 @@ impl Simulation {
         let mut ke_peak = f64::NEG_INFINITY;
         let mut steps = 0u64;
         let mut ratios = LoadRatios::default();
+        let mut fire = (self.config.numerics.relaxation == Relaxation::Fire).then(Fire::default);
         let eq = loop {
-            self.platen_steps(l.check_interval, mode)?;
+            self.relaxed_steps(l.check_interval, mode, fire.as_mut())?;
             steps += l.check_interval;
             let stress_ok = kind == SearchKind::Target
                 && (self.sigma_v() - self.target).abs() <= l.stress_tolerance * self.target;

@@ -89,3 +89,33 @@ fn without_breakage_the_load_change_test_is_the_unbalanced_force_test() {
         run(EquilibriumTest::UnbalancedForce)
     );
 }
+
+#[test]
+fn a_fire_search_reaches_the_same_kind_of_equilibrium_and_gives_the_scene_its_damping_back() {
+    use dembreak::oedometer::config::Relaxation;
+    let run = |relaxation| {
+        let mut sim = loaded(EquilibriumTest::UnbalancedForce, 0.01);
+        sim.config.numerics.relaxation = relaxation;
+        let damping = sim.world.params.local_damping;
+        let (eq, steps) = steps_to_equilibrium(&mut sim);
+        assert_eq!(sim.world.params.local_damping, damping);
+        assert!(damping > 0.0);
+        let x = sim.world.particles.position.clone();
+        (
+            eq,
+            steps,
+            sim.world.unbalanced_force_ratio(),
+            sim.sigma_v(),
+            x,
+        )
+    };
+    let (eq_d, _, ufr_d, _, x_d) = run(Relaxation::Damping);
+    let (eq_f, steps_f, ufr_f, sigma_f, x_f) = run(Relaxation::Fire);
+    assert_eq!((eq_d, eq_f), (Equilibrium::Reached, Equilibrium::Reached));
+    assert!(ufr_d <= 1e-3 && ufr_f <= 1e-3, "{ufr_d} {ufr_f}");
+    assert!((sigma_f / 0.5e6 - 1.0).abs() <= 0.5);
+    // The rule acted (another path to equilibrium), and the same way twice.
+    assert_ne!(x_d, x_f);
+    let again = run(Relaxation::Fire);
+    assert_eq!((again.1, &again.4), (steps_f, &x_f), "deterministic");
+}
