@@ -61,6 +61,9 @@ struct HashedNumerics<'a> {
     /// Added 2026-12-22; before it, fines-scaled runs had no guard.
     #[serde(skip_serializing_if = "is_false")]
     fines_impact_guard: bool,
+    /// Added 2026-12-22; left out without fines scaling or without a bound (before it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fines_inertia_max_factor: Option<f64>,
     /// Added 2026-12-22 with `load_change_tolerance`; both left out at the unbalanced-force
     /// test, which every run had before.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -102,6 +105,7 @@ impl<'a> HashedScene<'a> {
             fines_inertia_diameter,
             sort_after_breakage,
             fines_impact_guard,
+            fines_inertia_max_factor,
             equilibrium_test,
             load_change_tolerance,
             relaxation,
@@ -123,6 +127,7 @@ impl<'a> HashedScene<'a> {
                 fines_inertia_diameter,
                 sort_after_breakage: *sort_after_breakage,
                 fines_impact_guard: *fines_impact_guard && fines_inertia_diameter.is_some(),
+                fines_inertia_max_factor: fines_inertia_diameter.and(*fines_inertia_max_factor),
                 equilibrium_test: (*equilibrium_test != EquilibriumTest::UnbalancedForce)
                     .then_some((*equilibrium_test, *load_change_tolerance)),
                 relaxation: *relaxation,

@@ -89,6 +89,7 @@ impl From<Checkpoint5> for Checkpoint {
                     fines_inertia_diameter: n.fines_inertia_diameter,
                     sort_after_breakage: false,
                     fines_impact_guard: n.fines_inertia_diameter.is_none(),
+                    fines_inertia_max_factor: n.fines_inertia_diameter.is_none().then_some(1000.0),
                     ..NumericsConfig::default()
                 },
                 stop: s.stop,
@@ -134,6 +135,7 @@ impl From<Numerics6> for NumericsConfig {
             fines_inertia_diameter: n.fines_inertia_diameter,
             sort_after_breakage: n.sort_after_breakage,
             fines_impact_guard: n.fines_inertia_diameter.is_none(),
+            fines_inertia_max_factor: n.fines_inertia_diameter.is_none().then_some(1000.0),
             ..NumericsConfig::default()
         }
     }

@@ -311,6 +311,15 @@ pub struct NumericsConfig {
     /// wall (docs/physics.md, the impact condition). No effect without fines scaling.
     /// Default true.
     pub fines_impact_guard: bool,
+    /// With `fines_inertia_diameter` set: the largest factor a fine's inertia is scaled by
+    /// (>= 1), whatever its size: a fine finer than d_ref / sqrt(this) is integrated with
+    /// this factor, so the time step follows it again, sqrt(this) times longer than unscaled.
+    /// A fine hundreds of thousands of times heavier than itself cannot get out of the way of
+    /// a grain that closes on it and is run through (an Fmax/d^2 fine of 154 nm, factor
+    /// 4.2e5, left through the top platen at 29 MPa in the paper study with the impact guard
+    /// on, its grains slower than 0.05 m/s). null: no bound (before this setting). Default
+    /// 1000, above every factor of the q runs of results/procedure/ (at most 657).
+    pub fines_inertia_max_factor: Option<f64>,
     /// What an equilibrium search waits for, besides the platen stress of a search to a
     /// target: `unbalanced_force` (the unbalanced-force ratio within
     /// `loading.unbalanced_force_tolerance`) or `load_change` (what the next breakage check
@@ -364,6 +373,7 @@ impl Default for NumericsConfig {
             fines_inertia_diameter: None,
             sort_after_breakage: false,
             fines_impact_guard: true,
+            fines_inertia_max_factor: Some(1000.0),
             equilibrium_test: EquilibriumTest::UnbalancedForce,
             load_change_tolerance: 0.01,
             relaxation: Relaxation::Damping,
@@ -493,6 +503,15 @@ impl SceneConfig {
             "numerics.load_change_tolerance",
             self.numerics.load_change_tolerance,
         )?;
+        if let Some(f) = self.numerics.fines_inertia_max_factor {
+            in_range(
+                "numerics.fines_inertia_max_factor",
+                f,
+                1.0,
+                f64::MAX,
+                "[1, inf), or null (no bound)",
+            )?;
+        }
         self.validate_stop_and_output()
     }
 

@@ -139,6 +139,11 @@ pub fn prepare(cfg: &SceneConfig) -> Result<(World, PrepReport), Error> {
     params.gravity = None;
     let mut world = World::new(prep_material, params, oedometer_walls(cfg, h_insert))?;
     world.set_fines_impact_guard(cfg.numerics.fines_impact_guard);
+    world.set_fines_max_factor(
+        cfg.numerics
+            .fines_inertia_max_factor
+            .unwrap_or(f64::INFINITY),
+    );
     let ps: Vec<NewParticle> = pts.iter().map(|&p| NewParticle::at_rest(p, r)).collect();
     world.add_particles(&ps);
     world.sort_spatially();

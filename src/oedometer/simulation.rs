@@ -362,6 +362,12 @@ impl Simulation {
         let weibull = strength_distribution(&c.config)?;
         let mut world = World::from_state(c.world)?;
         world.set_fines_impact_guard(c.config.numerics.fines_impact_guard);
+        world.set_fines_max_factor(
+            c.config
+                .numerics
+                .fines_inertia_max_factor
+                .unwrap_or(f64::INFINITY),
+        );
         Ok(Self {
             world,
             config: c.config,

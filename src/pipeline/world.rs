@@ -83,6 +83,9 @@ pub struct World {
     /// [`IntegrationParameters`], whose positional encoding is part of the checkpoint layout;
     /// a simulation sets it from its configuration.
     fines_impact_guard: bool,
+    /// The largest fines inertia factor ([`World::set_fines_max_factor`]); infinite by
+    /// default. Held here for the same reason as `fines_impact_guard`.
+    fines_max_factor: f64,
 }
 
 impl World {
@@ -130,6 +133,7 @@ impl World {
             key_scratch: Vec::new(),
             disp_partial: Vec::new(),
             fines_impact_guard: true,
+            fines_max_factor: f64::INFINITY,
         };
         w.update_time_step();
         Ok(w)
@@ -378,8 +382,9 @@ impl World {
 
     /// Turns the fines' impact guard on or off (on by default; it acts only with fines
     /// inertia scaling, `params.fines_inertia_diameter`). On, every step starts by bounding
-    /// each fine's inertia factor by the impact condition at twice the largest particle speed,
-    /// the head-on approach of the fastest grain
+    /// each fine's inertia factor by the impact condition at the fastest approach, v_max +
+    /// max(v_max, v_wall) with v_max the largest particle speed and v_wall the fastest wall's
+    /// (two grains head-on, or a grain and a moving platen)
     /// ([`crate::dynamics::integration::impact_factor_bound`]: a fine hit at that speed is
     /// overlapped by at most one radius, so it can neither be run through nor pass through a
     /// wall), and takes the step as the smaller of [`World::dt`] and the automatic step of
@@ -398,16 +403,25 @@ impl World {
     /// first sets the fines' integration inverses, see [`World::set_fines_impact_guard`]).
     fn guarded_time_step(&mut self) -> f64 {
         let r_ref = self.particles.fines_inertia_radius;
-        if !self.fines_impact_guard || r_ref <= 0.0 || self.particles.is_empty() {
+        let bounded = self.fines_impact_guard || self.fines_max_factor.is_finite();
+        if !bounded || r_ref <= 0.0 || self.particles.is_empty() {
             return self.dt;
         }
-        let v_impact = 2.0 * self.particles.max_speed();
-        let cap = impact_factor_bound(
-            self.law.e_star,
-            self.particles.density,
-            self.particles.density_scale,
-            v_impact,
-        );
+        let mut cap = self.fines_max_factor;
+        if self.fines_impact_guard {
+            let v = self.particles.max_speed();
+            let v_wall = self
+                .walls
+                .iter()
+                .map(|w| norm(w.velocity))
+                .fold(0.0, f64::max);
+            cap = cap.min(impact_factor_bound(
+                self.law.e_star,
+                self.particles.density,
+                self.particles.density_scale,
+                v + v.max(v_wall),
+            ));
+        }
         if !self.particles.bound_fines_inertia(cap) {
             return self.dt;
         }
@@ -418,6 +432,16 @@ impl World {
             * self.params.density_scale.sqrt()
             * fines_inertia_factor(r_min, r_ref).min(cap).sqrt();
         self.dt.min(bounded)
+    }
+
+    /// Bounds every fine's inertia factor by `max_factor` (>= 1; infinite: no bound, the
+    /// default of a world), at every step like the impact guard and with it
+    /// ([`World::set_fines_impact_guard`]): a fine finer than d_ref / sqrt(max_factor) is
+    /// integrated with the factor `max_factor`, so its step, and the world's, follows its size
+    /// again, sqrt(max_factor) times longer than unscaled. Not part of the stored state; a
+    /// simulation sets it from `numerics.fines_inertia_max_factor`.
+    pub fn set_fines_max_factor(&mut self, max_factor: f64) {
+        self.fines_max_factor = max_factor.max(1.0);
     }
 
     /// Splits the pair-force pass into `segments` parallel tasks whatever the pool's thread

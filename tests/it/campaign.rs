@@ -172,8 +172,8 @@ fn expansion_gives_uniquely_named_simulations_with_their_parameters() {
 /// hash below was printed by `dembreak validate` with the binary of 93cee9a, the last commit
 /// before `numerics.sort_after_breakage`. Set to the other value, the setting changes the hash.
 /// The campaign scales its fines, so `numerics.fines_impact_guard` (added later, on by default)
-/// is set to false, the value of its runs before it; at its default it changes the hash, and
-/// without fines scaling it does not.
+/// is set to false and `numerics.fines_inertia_max_factor` to null, the values of its runs
+/// before them; at their defaults they change the hash, and without fines scaling they do not.
 #[test]
 fn a_setting_added_later_leaves_the_hash_of_a_campaign_without_it_unchanged() {
     let file = Path::new("hash-stability.yaml");
@@ -185,6 +185,7 @@ base:
     density_scale: 100
     fines_inertia_diameter: 2.5e-4
     fines_impact_guard: false
+    fines_inertia_max_factor: null
   stop:
     max_stress: 5.0e6
 criteria: [q, p]
@@ -206,10 +207,17 @@ weibull_moduli: [3.3]
     let on = off.replace("sort_after_breakage: false", "sort_after_breakage: true");
     assert_ne!(hash(&on), "fnv1a64:e33eb1093903e9c0");
     let guarded = text.replace("    fines_impact_guard: false\n", "");
+    let bounded = text.replace("    fines_inertia_max_factor: null\n", "");
+    assert_ne!(hash(&bounded), "fnv1a64:e33eb1093903e9c0");
+    assert_eq!(hash(&unscaled_of(&bounded)), hash(&unscaled_of(text)));
     assert_ne!(guarded, text);
     assert_ne!(hash(&guarded), "fnv1a64:e33eb1093903e9c0");
-    let unscaled = |t: &str| t.replace("    fines_inertia_diameter: 2.5e-4\n", "");
-    assert_eq!(hash(&unscaled(&guarded)), hash(&unscaled(text)));
+    assert_eq!(hash(&unscaled_of(&guarded)), hash(&unscaled_of(text)));
+}
+
+/// The campaign text without its fines scaling.
+fn unscaled_of(t: &str) -> String {
+    t.replace("    fines_inertia_diameter: 2.5e-4\n", "")
 }
 
 #[test]

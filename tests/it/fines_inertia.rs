@@ -544,3 +544,42 @@ fn a_world_whose_impact_guard_binds_resumes_bit_for_bit_from_its_saved_state() {
     assert_eq!(w.particles.inv_mass, resumed.particles.inv_mass);
     assert_eq!(w.time.to_bits(), resumed.time.to_bits());
 }
+
+#[test]
+fn the_largest_fines_factor_bounds_a_sub_micrometre_fine_and_the_step_follows_it() {
+    // A fine of 0.5 um under d_ref = 0.25 mm has the factor 250 000; bounded at 1000 it is
+    // integrated as 1000 times heavier than itself, and the step is that of its own size
+    // times sqrt(1000).
+    let (r, r_big): (f64, f64) = (0.25e-6, 0.5e-3);
+    let params = IntegrationParameters {
+        density_scale: 1000.0,
+        fines_inertia_diameter: Some(0.25e-3),
+        ..IntegrationParameters::default()
+    };
+    let mut w = World::new(silica(0.0, None), params, Vec::<Wall>::new()).unwrap();
+    w.set_fines_max_factor(1000.0);
+    w.add_particles(&[
+        NewParticle::at_rest([0.0; 3], r),
+        NewParticle::at_rest([0.01, 0.0, 0.0], r_big),
+    ]);
+    let unbounded_dt = w.dt;
+    let t0 = w.time;
+    w.step().unwrap();
+    let p = &w.particles;
+    let factor = 1.0 / (p.inv_mass[0] * p.mass[0] * 1000.0);
+    assert!(rel(factor, 1000.0).abs() < 1e-12, "factor {factor}");
+    let want = 0.2 * rayleigh(r) * (1000.0f64 * 1000.0).sqrt();
+    assert!(
+        rel(w.time - t0, want).abs() < 1e-12,
+        "step {} want {want}",
+        w.time - t0
+    );
+    assert!(w.time - t0 < unbounded_dt);
+    // Without the bound (a world's default) the factor is 250 000.
+    let mut free = World::new(silica(0.0, None), w.params.clone(), Vec::<Wall>::new()).unwrap();
+    free.set_fines_impact_guard(false);
+    free.add_particles(&[NewParticle::at_rest([0.0; 3], r)]);
+    free.step().unwrap();
+    let p = &free.particles;
+    assert!(rel(1.0 / (p.inv_mass[0] * p.mass[0] * 1000.0), 250_000.0).abs() < 1e-9);
+}
