@@ -5,7 +5,9 @@
 //! - [`particles`]: the structure-of-arrays particle store.
 //! - [`contact_law`]: the Hertz–Mindlin contact force with Coulomb sliding and optional
 //!   viscous damping, for sphere–sphere and sphere–wall contacts.
-//! - [`integration`]: [`IntegrationParameters`] (time step, damping, gravity, mass scaling).
+//! - [`integration`]: [`IntegrationParameters`] (time step, damping, gravity, mass scaling),
+//!   and the bound of the fines' inertia factor by the impact condition.
+//! - [`relaxation`]: the FIRE rule an equilibrium search may relax the packing with.
 
 pub mod contact_law;
 pub mod contact_model;
