@@ -239,7 +239,8 @@ impl Campaign {
         let lists = lists(file, spec)?;
         let sweep = sweeps(file, spec)?;
         let variants = variants(file, spec)?;
-        let simulations = product(file, spec, &lists, &sweep, &variants)?;
+        let stops = criterion_stops(file, spec, &lists, &variants)?;
+        let simulations = product(file, spec, &lists, &sweep, &variants, &stops)?;
         Ok(Self {
             name: spec.name.clone(),
             file: file.to_path_buf(),
@@ -483,6 +484,84 @@ fn variants(file: &Path, spec: &CampaignSpec) -> Result<Vec<Variant>, SpecError>
     Ok(variants)
 }
 
+/// Checks `stop_by_criterion:` (criteria of the campaign, each a mapping of `stop` keys to
+/// scalars that no variant sets) and returns each criterion's settings as `stop.<key>` paths.
+fn criterion_stops(
+    file: &Path,
+    spec: &CampaignSpec,
+    lists: &Lists,
+    variants: &[Variant],
+) -> Result<BTreeMap<String, Settings>, SpecError> {
+    let err = |path: String, msg: String| SpecError::new(file, path, msg);
+    let mut out = BTreeMap::new();
+    for (name, set) in &spec.stop_by_criterion {
+        let Some(name) = name
+            .as_str()
+            .filter(|n| lists.criteria.iter().any(|c| c.name() == *n))
+        else {
+            let listed: Vec<&str> = lists.criteria.iter().map(|c| c.name()).collect();
+            return Err(err(
+                "stop_by_criterion".into(),
+                format!(
+                    "key {}: must be one of the campaign's criteria ({})",
+                    value_text(name),
+                    listed.join(", ")
+                ),
+            ));
+        };
+        let at = format!("stop_by_criterion.{name}");
+        let Value::Mapping(set) = set else {
+            return Err(err(
+                at,
+                format!(
+                    "{}: must be a mapping of stop keys to values, e.g. {{max_stress: 20.0e6}}",
+                    value_text(set)
+                ),
+            ));
+        };
+        let mut settings = Vec::new();
+        for (key, v) in set {
+            let Some(key) = key.as_str() else {
+                return Err(err(
+                    at,
+                    format!("key {}: must be a stop key", value_text(key)),
+                ));
+            };
+            let path = format!("stop.{key}");
+            let vat = format!("{at}.{key}");
+            if matches!(v, Value::Sequence(_) | Value::Mapping(_) | Value::Tagged(_)) {
+                return Err(err(vat, format!("{}: must be a scalar", value_text(v))));
+            }
+            if let Some((label, _)) = variants
+                .iter()
+                .find(|(_, vs)| vs.iter().any(|(p, _)| *p == path))
+            {
+                return Err(err(
+                    vat,
+                    format!(
+                        "`{path}` is also set by variant {}: set it in one place",
+                        label.as_deref().unwrap_or("-")
+                    ),
+                ));
+            }
+            if spec.sweep.contains_key(path.as_str()) {
+                return Err(err(
+                    vat,
+                    format!("`{path}` is also swept under `sweep:`: set it in one place"),
+                ));
+            }
+            settings.push((path, v.clone()));
+        }
+        let scene =
+            apply_settings(&spec.base, &settings).map_err(|m| err(at.clone(), m.to_string()))?;
+        scene
+            .validate()
+            .map_err(|m| err(at.clone(), format!("not allowed: {m}")))?;
+        out.insert(name.to_string(), settings);
+    }
+    Ok(out)
+}
+
 /// The label of each sweep key in simulation names: its last segment, or the whole path
 /// with `_` for `.` when two sweep paths share a last segment.
 fn sweep_labels(sweep: &[Sweep]) -> Vec<String> {
@@ -507,13 +586,15 @@ fn sweep_labels(sweep: &[Sweep]) -> Vec<String> {
 }
 
 /// The simulations: criteria x moduli x seeds x variants x sweep values (last sweep key
-/// fastest), each named, resolved and validated, with unique names.
+/// fastest), each named, resolved (with its criterion's `stop_by_criterion`) and validated,
+/// with unique names.
 fn product(
     file: &Path,
     spec: &CampaignSpec,
     lists: &Lists,
     sweep: &[Sweep],
     variants: &[Variant],
+    stops: &BTreeMap<String, Settings>,
 ) -> Result<Vec<SimSpec>, SpecError> {
     let err = |path: String, msg: String| SpecError::new(file, path, msg);
     let Lists {
@@ -567,6 +648,9 @@ fn product(
                         name.push_str(&value_label(&v));
                         settings.push((sweep[k].0.clone(), v.clone()));
                         sim_sweep.push((sweep[k].0.clone(), v));
+                    }
+                    if let Some(stop) = stops.get(criterion.name()) {
+                        settings.extend(stop.iter().cloned());
                     }
                     let scene = apply_settings(&spec.base, &settings)
                         .map_err(|m| err(name.clone(), m.to_string()))?;

@@ -14,6 +14,8 @@
 //! variants:                   # named one-at-a-time settings (label -> key path -> value)
 //!   ref: {}
 //!   dt03: {numerics.dt_safety: 0.3}
+//! stop_by_criterion:          # where one criterion's simulations end (criterion -> stop.*)
+//!   p: {max_stress: 20.0e6}
 //! ```
 
 use crate::breakage::Criterion;
@@ -109,6 +111,12 @@ pub struct CampaignSpec {
     /// none (one unnamed variant, the base).
     #[serde(default)]
     pub variants: serde_yaml::Mapping,
+    /// Stop limits of one criterion's simulations: criterion name (one of `criteria`) ->
+    /// mapping of `stop` keys (without the `stop.` prefix, e.g. `max_stress`) to scalar
+    /// values, set on top of the base and the variants for every simulation of that
+    /// criterion (a variant may not set the same key). Names are unchanged. Default: none.
+    #[serde(default)]
+    pub stop_by_criterion: serde_yaml::Mapping,
 }
 
 /// Deserialises YAML text strictly into `T`; an error carries the key path where it

@@ -1051,3 +1051,77 @@ weibull_moduli: [3.3]
     assert!(check_folder(&c, &dir, false, false).is_ok());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_criterion_s_stop_limits_apply_to_its_simulations_alone_and_conflicts_are_refused() {
+    let file = Path::new("stop-by-criterion.yaml");
+    let text = |extra: &str| {
+        format!(
+            "name: stop-by-criterion
+base:
+  sample:
+    n_particles: 200
+  stop:
+    max_stress: 45.0e6
+criteria: [q, p]
+seeds: [1, 2]
+weibull_moduli: [3.3]
+{extra}"
+        )
+    };
+    let expand =
+        |t: &str| CampaignSpec::parse(file, t).and_then(|spec| Campaign::from_spec(file, &spec));
+    let c = expand(&text(
+        "stop_by_criterion:\n  p: {max_stress: 20.0e6, max_particles: 9000}\n",
+    ))
+    .unwrap();
+    for s in &c.simulations {
+        let (stress, particles) = if s.criterion.name() == "p" {
+            (20.0e6, 9000)
+        } else {
+            (
+                45.0e6,
+                dembreak::oedometer::SceneConfig::default()
+                    .stop
+                    .max_particles,
+            )
+        };
+        assert_eq!(s.scene.stop.max_stress, stress, "{}", s.name);
+        assert_eq!(s.scene.stop.max_particles, particles, "{}", s.name);
+    }
+    // The names and the other simulations are those without it.
+    let plain = expand(&text("")).unwrap();
+    let names = |c: &Campaign| {
+        c.simulations
+            .iter()
+            .map(|s| s.name.clone())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(names(&c), names(&plain));
+    assert_eq!(c.simulations[0].scene, plain.simulations[0].scene);
+    let refused = |extra: &str, path: &str, words: &str| {
+        let e = expand(&text(extra)).unwrap_err();
+        assert_eq!(e.path, path, "{e}");
+        assert!(e.to_string().contains(words), "{e}");
+    };
+    refused(
+        "stop_by_criterion:\n  sigma1: {max_stress: 2.0e7}\n",
+        "stop_by_criterion",
+        "one of the campaign's criteria (q, p)",
+    );
+    refused(
+        "stop_by_criterion:\n  p: {max_strss: 2.0e7}\n",
+        "stop_by_criterion.p",
+        "max_strss",
+    );
+    refused(
+        "stop_by_criterion:\n  p: {max_stress: -1.0}\n",
+        "stop_by_criterion.p",
+        "not allowed",
+    );
+    refused(
+        "variants:\n  low: {stop.max_stress: 3.0e7}\nstop_by_criterion:\n  p: {max_stress: 2.0e7}\n",
+        "stop_by_criterion.p.max_stress",
+        "also set by variant low",
+    );
+}
