@@ -1,7 +1,7 @@
 # The paper's four simulations at the paper's scale (de Bono & McDowell 2016), with seeds:
 # 857 silica grains of 2 mm in a 20 mm cylinder, e0 = 0.75, frictionless walls, 125 kPa
 # stress increments, platen speed capped at 0.1 m/s, Weibull m = 3.3 with 41.7 MPa at 2 mm
-# (volume size effect), all four criteria, seeds 1-5, to the paper's 45 MPa, no comminution
+# (volume size effect), all four criteria, seeds 1-5, to the paper's 45 MPa (p to 20), no comminution
 # limit.
 #
 # The breakage loop as the paper describes it (docs/physics.md, "The stage procedure the paper
@@ -21,6 +21,8 @@
 # 27-32 MPa in q), then e within 0.015 of the unscaled run at the same seed, up to 2.7-5 seed
 # sd where the unscaled runs are about to stop (results/procedure/README.md); each fine's
 # factor bounded by the impact condition (numerics.fines_impact_guard, on by default).
+# p stops at 20 MPa (stop_by_criterion), past the paper's 17 MPa, where the paper's own p run
+# ended; q, Fmax/d^2 and sigma1 go on to 45 MPa or their guards.
 # Guards: 30000 particles, a time step below
 # 5e-8 s (the paper also stopped "when the time step became uneconomical").
 # Run one simulation per core, resumable, each finished summary into results/paper/runs/paper/:
@@ -75,3 +77,5 @@ base:
 criteria: [q, fmax, sigma1, p]
 seeds: [1, 2, 3, 4, 5]
 weibull_moduli: [3.3]
+stop_by_criterion:
+  p: {max_stress: 20.0e6}

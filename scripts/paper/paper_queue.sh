@@ -36,7 +36,9 @@ for sim in "$@"; do
     fi
     echo "[$(date -u +%FT%TZ)] $sim: start ($bin)"
     # A failed simulation is an outcome to record, not a reason to stop the queue.
-    nice -n "${PAPER_QUEUE_NICE:-10}" "$bin" run "$campaign" --out "$dir" --sim "$sim" --log --threads 1 \
+    # --extend: a folder made before a change of stop limits only (stop.*, stop_by_criterion)
+    # continues under the new ones; any other change of the campaign is still refused.
+    nice -n "${PAPER_QUEUE_NICE:-10}" "$bin" run "$campaign" --out "$dir" --sim "$sim" --log --threads 1 --extend \
         >>"$dir/$sim.log" 2>&1 || true
     state=$("$bin" status "$dir" | awk -v s="$sim" '$1 == s {print $2}')
     echo "[$(date -u +%FT%TZ)] $sim: $state"
