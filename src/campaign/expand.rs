@@ -415,6 +415,32 @@ fn sweeps(file: &Path, spec: &CampaignSpec) -> Result<Vec<Sweep>, SpecError> {
     Ok(sweep)
 }
 
+/// The base with `settings` applied must resolve and validate; an error names `at`.
+fn check_on_base(
+    file: &Path,
+    spec: &CampaignSpec,
+    at: &str,
+    settings: &Settings,
+) -> Result<(), SpecError> {
+    let err = |msg: String| SpecError::new(file, at.to_string(), msg);
+    let scene = apply_settings(&spec.base, settings).map_err(|m| err(m.to_string()))?;
+    scene
+        .validate()
+        .map_err(|m| err(format!("not allowed: {m}")))
+}
+
+/// A key set at `at` (variant or criterion stop) may not also be swept.
+fn not_swept(file: &Path, spec: &CampaignSpec, at: &str, path: &str) -> Result<(), SpecError> {
+    if spec.sweep.contains_key(path) {
+        return Err(SpecError::new(
+            file,
+            at.to_string(),
+            format!("`{path}` is also swept under `sweep:`: set it in one place"),
+        ));
+    }
+    Ok(())
+}
+
 /// Checks the `variants:` (plain labels, each a mapping of valid scalar settings) and returns
 /// them in file order, or the base alone when there are none.
 fn variants(file: &Path, spec: &CampaignSpec) -> Result<Vec<Variant>, SpecError> {
@@ -457,12 +483,7 @@ fn variants(file: &Path, spec: &CampaignSpec) -> Result<Vec<Variant>, SpecError>
                     format!("`{path}` has its own list: use the top-level key `{list}`"),
                 ));
             }
-            if spec.sweep.contains_key(key) {
-                return Err(err(
-                    vat,
-                    format!("`{path}` is also swept under `sweep:`: set it in one place"),
-                ));
-            }
+            not_swept(file, spec, &vat, path)?;
             if matches!(v, Value::Sequence(_) | Value::Mapping(_) | Value::Tagged(_)) {
                 return Err(err(
                     vat,
@@ -471,11 +492,7 @@ fn variants(file: &Path, spec: &CampaignSpec) -> Result<Vec<Variant>, SpecError>
             }
             settings.push((path.to_string(), v.clone()));
         }
-        let scene =
-            apply_settings(&spec.base, &settings).map_err(|m| err(at.clone(), m.to_string()))?;
-        scene
-            .validate()
-            .map_err(|m| err(at.clone(), format!("not allowed: {m}")))?;
+        check_on_base(file, spec, &at, &settings)?;
         variants.push((Some(label.to_string()), settings));
     }
     if variants.is_empty() {
@@ -544,19 +561,10 @@ fn criterion_stops(
                     ),
                 ));
             }
-            if spec.sweep.contains_key(path.as_str()) {
-                return Err(err(
-                    vat,
-                    format!("`{path}` is also swept under `sweep:`: set it in one place"),
-                ));
-            }
+            not_swept(file, spec, &vat, &path)?;
             settings.push((path, v.clone()));
         }
-        let scene =
-            apply_settings(&spec.base, &settings).map_err(|m| err(at.clone(), m.to_string()))?;
-        scene
-            .validate()
-            .map_err(|m| err(at.clone(), format!("not allowed: {m}")))?;
+        check_on_base(file, spec, &at, &settings)?;
         out.insert(name.to_string(), settings);
     }
     Ok(out)
